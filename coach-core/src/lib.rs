@@ -1,0 +1,36 @@
+//! coach-core: everything on the path from a vision frame to wheel commands and radio bytes,
+//! with neither `std` nor `alloc`, no `unsafe`, and no hidden state: time and randomness are
+//! inputs, so the same inputs give the same outputs, bit for bit, on the simulator, in training
+//! and at a competition.
+//!
+//! The modules are layers in data-flow order; each uses only those before it:
+//!
+//! | layer | module | what it is |
+//! |---|---|---|
+//! | geometry | [`field`] | the Division B field, the team-relative frame |
+//! | robots | [`robot`] | the differential-drive model, wheel speeds |
+//! | vision | [`world`] | raw frames validated into a world state |
+//! | memory | [`stack`] | the fixed-size frame stack |
+//! | input | [`observation`] | per-frame features and the stacked policy input |
+//! | output | [`formation`] | roles, formations, the 27 actions |
+//! | rules | [`rules`] | goals, penalties, attack faults |
+//! | learning | [`reward`] | ball potential and event rewards |
+//! | control | [`motion`] | target → wheel speeds, obstacle avoidance |
+//! | skills | [`skills`] | attacker, defender, goalkeeper; a formation → three commands |
+//!
+//! No public function panics on any input; the few `# Panics` sections say otherwise.
+#![no_std]
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod field;
+pub mod formation;
+pub mod motion;
+pub mod observation;
+pub mod reward;
+pub mod robot;
+pub mod rules;
+pub mod skills;
+pub mod stack;
+pub mod wire;
+pub mod world;

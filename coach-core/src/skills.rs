@@ -1,0 +1,416 @@
+//! The three role skills, and the team coordination that turns a formation into three wheel
+//! commands.
+//!
+//! - **Attacker**: the attacker nearest the ball (counting a detour when it stands in front of
+//!   the ball) goes to a point behind the ball on the line from the opponent's goal, then pushes
+//!   through it toward the goal. Close to a wall or corner it spins to sweep the ball toward the
+//!   goal. Other attackers take support positions behind the play instead of piling on, and stay
+//!   out of the opponent's goal area (two attackers there with the ball is an attack fault).
+//! - **Defender**: holds the point where the line from its own goal's centre to the ball crosses
+//!   its defence line, clears the ball away from the goal when it comes close, and never enters
+//!   its own goal area (a second robot there with the ball is a penalty). Several defenders
+//!   spread along the line.
+//! - **Goalkeeper**: the same on a line just in front of the goal, clamped to the goal mouth,
+//!   moving to where the ball will cross when it comes at the goal, and pushing a slow ball out
+//!   of the area before the referee calls it.
+//!
+//! Everything is in the team frame and stateless: the commands depend on this frame's world and
+//! the formation only. An unseen robot of ours is told to stop.
+//!
+//! ```
+//! use coach_core::formation::Formation;
+//! use coach_core::skills::TeamSkills;
+//! use coach_core::world::World;
+//! let world = World::default(); // no robot seen
+//! let wheels = TeamSkills::default().commands(&world, Formation::BALANCED);
+//! assert!(wheels.iter().all(|w| w.left == 0.0 && w.right == 0.0));
+//! ```
+
+use core::f32::consts::FRAC_PI_2;
+
+use serde::{Deserialize, Serialize};
+
+use crate::field::{self, GOAL_AREA_DEPTH, GOAL_AREA_WIDTH, GOAL_WIDTH, Goal, HALF_LENGTH, HALF_WIDTH, Vec2};
+use crate::formation::{Formation, Role};
+use crate::motion::{MotionController, Target, angle_of};
+use crate::robot::WheelSpeeds;
+use crate::world::{ROBOTS_PER_TEAM, Robot, World};
+
+/// Where the skills put their lines and how they judge the play. Lengths in metres.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SkillParams {
+    /// x of the defence line (team frame).
+    pub defender_line_x: f32,
+    /// x of the goalkeeper's line (team frame).
+    pub goalkeeper_line_x: f32,
+    /// The goalkeeper stays within ±this of the goal's centre line.
+    pub goalkeeper_reach_y: f32,
+    /// Distance behind the ball the attacker lines up at.
+    pub approach_distance: f32,
+    /// How far past the ball the attacker aims when pushing it.
+    pub push_through: f32,
+    /// cos of the widest angle between robot→ball and ball→goal at which the attacker pushes.
+    pub push_alignment: f32,
+    /// Distance to the ball within which a defender or goalkeeper clears it.
+    pub clear_distance: f32,
+    /// A ball within this distance of a wall counts as on the wall.
+    pub wall_margin: f32,
+    /// Distance between robots sharing a line.
+    pub spread: f32,
+    /// Seconds of ball motion the attacker leads by, at most.
+    pub max_lead_time: f32,
+}
+
+impl Default for SkillParams {
+    fn default() -> Self {
+        SkillParams {
+            defender_line_x: -0.42,
+            goalkeeper_line_x: -HALF_LENGTH + 0.05,
+            goalkeeper_reach_y: GOAL_WIDTH / 2.0 - 0.02,
+            approach_distance: 0.09,
+            push_through: 0.25,
+            push_alignment: 0.85,
+            clear_distance: 0.13,
+            wall_margin: 0.06,
+            spread: 0.14,
+            max_lead_time: 0.35,
+        }
+    }
+}
+
+/// What one robot is told to do this frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Action {
+    /// Drive to a target; `avoid_ball` treats the ball as an obstacle to go round.
+    Drive {
+        /// Where to go.
+        target: Target,
+        /// Whether to go round the ball.
+        avoid_ball: bool,
+    },
+    /// Spin in place at this turn rate (rad/s), sweeping the ball off a wall.
+    Spin(f32),
+    /// Stand still.
+    Stop,
+}
+
+/// The role skills of one team, with their motion controller.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TeamSkills {
+    /// Drives the robots.
+    pub motion: MotionController,
+    /// Lines and thresholds.
+    pub params: SkillParams,
+}
+
+const FIELD_CLAMP_X: f32 = HALF_LENGTH - 0.04;
+const FIELD_CLAMP_Y: f32 = HALF_WIDTH - 0.04;
+
+fn clamp_to_field(p: Vec2) -> Vec2 {
+    Vec2::new(p.x.clamp(-FIELD_CLAMP_X, FIELD_CLAMP_X), p.y.clamp(-FIELD_CLAMP_Y, FIELD_CLAMP_Y))
+}
+
+/// Moves a target out of the goal area in front of `goal`, so the robot's centre stays outside it
+/// with a margin.
+pub fn keep_out_of_area(p: Vec2, goal: Goal) -> Vec2 {
+    let margin = field::ROBOT_SIZE / 2.0 + 0.01;
+    let edge = HALF_LENGTH - GOAL_AREA_DEPTH - margin;
+    let x = goal.sign() * p.x;
+    if x > edge && libm::fabsf(p.y) < GOAL_AREA_WIDTH / 2.0 + margin { Vec2::new(goal.sign() * edge, p.y) } else { p }
+}
+
+fn normalized_or(v: Vec2, fallback: Vec2) -> Vec2 {
+    let n = v.norm();
+    if n > 1e-6 { v / n } else { fallback }
+}
+
+fn cross(a: Vec2, b: Vec2) -> f32 {
+    a.x * b.y - a.y * b.x
+}
+
+impl TeamSkills {
+    /// Where the ball will be when an attacker at `from` can reach it (a short lead).
+    fn lead_ball(&self, world: &World, from: Vec2) -> Vec2 {
+        let ball = world.ball;
+        let time = ((ball.pos - from).norm() / self.motion.model.max_speed()).min(self.params.max_lead_time);
+        clamp_to_field(ball.pos + ball.vel * time)
+    }
+
+    /// The direction the attacker wants the ball to travel: toward the opponent goal's mouth.
+    fn aim(&self, ball: Vec2) -> Vec2 {
+        let mouth = Vec2::new(HALF_LENGTH, ball.y.clamp(-GOAL_WIDTH / 3.0, GOAL_WIDTH / 3.0));
+        normalized_or(mouth - ball, Vec2::new(1.0, 0.0))
+    }
+
+    /// How much work the attacker at `robot` has to reach the ball from behind.
+    fn attack_cost(&self, world: &World, robot: &Robot) -> f32 {
+        let ball = world.ball.pos;
+        let aim = self.aim(ball);
+        let detour = if (robot.pos - ball).dot(&aim) > 0.0 { 0.25 } else { 0.0 };
+        (ball - robot.pos).norm() + detour
+    }
+
+    /// The lead attacker's action.
+    pub fn attack(&self, world: &World, robot: &Robot) -> Action {
+        let p = &self.params;
+        let ball = self.lead_ball(world, robot.pos);
+        let aim = self.aim(ball);
+        let to_ball = world.ball.pos - robot.pos;
+        let distance = to_ball.norm();
+        let on_wall = libm::fabsf(world.ball.pos.y) > HALF_WIDTH - p.wall_margin
+            || libm::fabsf(world.ball.pos.x) > HALF_LENGTH - p.wall_margin;
+        let aligned = normalized_or(ball - robot.pos, aim).dot(&aim) > p.push_alignment;
+        if on_wall && distance < field::ROBOT_SIZE && !aligned {
+            let sign = if cross(to_ball, aim) >= 0.0 { 1.0 } else { -1.0 };
+            return Action::Spin(sign * self.motion.max_turn_rate);
+        }
+        if aligned && distance < 0.3 {
+            let target = Target::point(clamp_to_field(ball + aim * p.push_through));
+            return Action::Drive { target, avoid_ball: false };
+        }
+        let behind = clamp_to_field(ball - aim * p.approach_distance);
+        let in_front = (robot.pos - ball).dot(&aim) > -0.02;
+        Action::Drive { target: Target::point(behind), avoid_ball: in_front }
+    }
+
+    /// A supporting attacker's action: wait behind the play, out of the opponent's area.
+    fn support(&self, world: &World, rank: usize) -> Action {
+        let ball = world.ball.pos;
+        let toward_centre = if ball.y > 0.0 { -1.0 } else { 1.0 };
+        let offset = match rank {
+            1 => Vec2::new(-0.22, 0.22 * toward_centre),
+            _ => Vec2::new(-0.40, -0.18 * toward_centre),
+        };
+        let spot = keep_out_of_area(keep_out_of_area(clamp_to_field(ball + offset), Goal::Opponent), Goal::Own);
+        let facing = angle_of(self.aim(spot));
+        Action::Drive { target: Target { final_heading: Some(facing), ..Target::point(spot) }, avoid_ball: true }
+    }
+
+    /// A defender's action; `slot` is its place among `count` defenders.
+    pub fn defend(&self, world: &World, robot: &Robot, slot: usize, count: usize) -> Action {
+        let p = &self.params;
+        let ball = world.ball.pos;
+        let goal = Goal::Own.center();
+        let from_goal = normalized_or(ball - goal, Vec2::new(1.0, 0.0));
+        let to_ball = ball - robot.pos;
+        let goal_side = (robot.pos - goal).norm() < (ball - goal).norm();
+        if to_ball.norm() < p.clear_distance && goal_side {
+            let target = keep_out_of_area(clamp_to_field(ball + from_goal * p.push_through), Goal::Own);
+            return Action::Drive { target: Target::point(target), avoid_ball: false };
+        }
+        let line_x = p.defender_line_x;
+        let spot = if ball.x > line_x + 0.05 {
+            let t = (line_x - goal.x) / (ball.x - goal.x);
+            Vec2::new(line_x, goal.y + (ball.y - goal.y) * t)
+        } else {
+            ball - from_goal * p.approach_distance
+        };
+        let shift = (slot as f32 - (count.saturating_sub(1)) as f32 / 2.0) * p.spread;
+        let spot = keep_out_of_area(clamp_to_field(spot + Vec2::new(0.0, shift)), Goal::Own);
+        Action::Drive {
+            target: Target { final_heading: Some(FRAC_PI_2), ..Target::point(spot) },
+            avoid_ball: !goal_side,
+        }
+    }
+
+    /// A goalkeeper's action; `slot` is its place among `count` goalkeepers.
+    pub fn keep_goal(&self, world: &World, robot: &Robot, slot: usize, count: usize) -> Action {
+        let p = &self.params;
+        let ball = world.ball;
+        let line_x = p.goalkeeper_line_x;
+        let slow = ball.vel.norm() < 0.3;
+        if field::in_goal_area(ball.pos, Goal::Own) && slow && ball.pos.x > robot.pos.x - 0.01 {
+            let out = normalized_or(ball.pos - Goal::Own.center(), Vec2::new(1.0, 0.0));
+            let target = Target::point(clamp_to_field(ball.pos + out * p.push_through));
+            return Action::Drive { target, avoid_ball: false };
+        }
+        let y = if ball.vel.x < -0.1 && ball.pos.x > line_x {
+            ball.pos.y + ball.vel.y * (line_x - ball.pos.x) / ball.vel.x
+        } else {
+            ball.pos.y
+        };
+        let shift = (slot as f32 - (count.saturating_sub(1)) as f32 / 2.0) * (p.spread * 0.6);
+        let y = (y + shift).clamp(-p.goalkeeper_reach_y, p.goalkeeper_reach_y);
+        let target = Target { final_heading: Some(FRAC_PI_2), ..Target::point(Vec2::new(line_x, y)) };
+        Action::Drive { target, avoid_ball: ball.pos.x < robot.pos.x }
+    }
+
+    /// Each robot's action under `formation` (by robot id).
+    pub fn actions(&self, world: &World, formation: Formation) -> [Action; ROBOTS_PER_TEAM] {
+        let mut actions = [Action::Stop; ROBOTS_PER_TEAM];
+        let roles = formation.roles();
+        let seen_with = |role: Role| {
+            let mut ids: heapless::Vec<usize, ROBOTS_PER_TEAM> = heapless::Vec::new();
+            for (id, r) in world.ours.iter().enumerate() {
+                if r.is_some() && roles.get(id) == Some(&role) {
+                    // Capacity equals the number of robots: this push cannot fail.
+                    let _ = ids.push(id);
+                }
+            }
+            ids
+        };
+        let mut attackers = seen_with(Role::Attacker);
+        attackers.sort_unstable_by(|a, b| {
+            let cost = |id: &usize| world.ours.get(*id).and_then(|r| r.as_ref()).map(|r| self.attack_cost(world, r));
+            cost(a).partial_cmp(&cost(b)).unwrap_or(core::cmp::Ordering::Equal).then(a.cmp(b))
+        });
+        for (rank, id) in attackers.iter().enumerate() {
+            if let (Some(Some(robot)), Some(slot)) = (world.ours.get(*id), actions.get_mut(*id)) {
+                *slot = if rank == 0 { self.attack(world, robot) } else { self.support(world, rank) };
+            }
+        }
+        let defenders = seen_with(Role::Defender);
+        for (k, id) in defenders.iter().enumerate() {
+            if let (Some(Some(robot)), Some(slot)) = (world.ours.get(*id), actions.get_mut(*id)) {
+                *slot = self.defend(world, robot, k, defenders.len());
+            }
+        }
+        let keepers = seen_with(Role::Goalkeeper);
+        for (k, id) in keepers.iter().enumerate() {
+            if let (Some(Some(robot)), Some(slot)) = (world.ours.get(*id), actions.get_mut(*id)) {
+                *slot = self.keep_goal(world, robot, k, keepers.len());
+            }
+        }
+        actions
+    }
+
+    /// Wheel speeds for one robot carrying out `action`.
+    pub fn execute(&self, world: &World, id: usize, action: &Action) -> WheelSpeeds {
+        let Some(Some(robot)) = world.ours.get(id) else {
+            return WheelSpeeds::STOP;
+        };
+        match action {
+            Action::Stop => WheelSpeeds::STOP,
+            Action::Spin(omega) => self.motion.model.wheels_from_body(0.0, *omega),
+            Action::Drive { target, avoid_ball } => {
+                let mut obstacles: heapless::Vec<Vec2, { 2 * ROBOTS_PER_TEAM }> = heapless::Vec::new();
+                for (own, other_id, other) in world.seen_robots() {
+                    if !(own && other_id == id) {
+                        let _ = obstacles.push(other.pos);
+                    }
+                }
+                if *avoid_ball {
+                    let _ = obstacles.push(world.ball.pos);
+                }
+                self.motion.drive_to(robot, target, &obstacles)
+            }
+        }
+    }
+
+    /// The three wheel commands for `formation` in `world`.
+    pub fn commands(&self, world: &World, formation: Formation) -> [WheelSpeeds; ROBOTS_PER_TEAM] {
+        let actions = self.actions(world, formation);
+        core::array::from_fn(|id| actions.get(id).map_or(WheelSpeeds::STOP, |a| self.execute(world, id, a)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::Ball;
+
+    fn world_with(ball: Vec2, ours: [Option<Vec2>; 3]) -> World {
+        World {
+            ball: Ball { pos: ball, vel: Vec2::zeros() },
+            ours: ours.map(|p| p.map(|p| Robot::at(p, 0.0))),
+            theirs: [None; 3],
+        }
+    }
+
+    fn target_of(a: Action) -> Vec2 {
+        match a {
+            Action::Drive { target, .. } => target.pos,
+            other => panic!("expected a drive, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn the_defender_stands_on_the_ball_goal_segment() {
+        let s = TeamSkills::default();
+        let ball = Vec2::new(0.2, 0.3);
+        let w = world_with(ball, [None, Some(Vec2::new(-0.3, -0.3)), None]);
+        let t = target_of(s.defend(&w, w.ours[1].as_ref().unwrap(), 0, 1));
+        let goal = Goal::Own.center();
+        let along = (t - goal).normalize().dot(&(ball - goal).normalize());
+        assert!(along > 0.9999, "on the segment: {t:?}");
+        assert!((t.x - s.params.defender_line_x).abs() < 1e-6);
+    }
+
+    #[test]
+    fn the_defender_never_targets_its_own_area() {
+        let s = TeamSkills::default();
+        for y in [-0.3f32, 0.0, 0.3] {
+            let w = world_with(Vec2::new(-0.68, y), [None, Some(Vec2::new(-0.3, 0.0)), None]);
+            let t = target_of(s.defend(&w, w.ours[1].as_ref().unwrap(), 0, 1));
+            assert!(!field::in_goal_area(t, Goal::Own), "{t:?}");
+        }
+    }
+
+    #[test]
+    fn the_goalkeeper_stays_in_the_goal_mouth() {
+        let s = TeamSkills::default();
+        for y in [-0.6f32, -0.1, 0.0, 0.4, 0.6] {
+            let w = world_with(Vec2::new(0.0, y), [Some(Vec2::new(-0.7, 0.0)), None, None]);
+            let t = target_of(s.keep_goal(&w, w.ours[0].as_ref().unwrap(), 0, 1));
+            assert!(t.y.abs() <= GOAL_WIDTH / 2.0, "{t:?}");
+            assert!((t.x - s.params.goalkeeper_line_x).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn the_goalkeeper_moves_to_where_a_shot_will_cross() {
+        let s = TeamSkills::default();
+        let mut w = world_with(Vec2::new(0.0, 0.0), [Some(Vec2::new(-0.7, 0.0)), None, None]);
+        w.ball.vel = Vec2::new(-1.0, -0.1);
+        let t = target_of(s.keep_goal(&w, w.ours[0].as_ref().unwrap(), 0, 1));
+        assert!((t.y - -0.07).abs() < 1e-3, "{t:?}");
+    }
+
+    #[test]
+    fn the_attacker_approaches_from_behind_the_ball() {
+        let s = TeamSkills::default();
+        let ball = Vec2::new(0.2, 0.2);
+        let w = world_with(ball, [Some(Vec2::new(0.5, 0.4)), None, None]);
+        let a = s.attack(&w, w.ours[0].as_ref().unwrap());
+        let Action::Drive { target, avoid_ball } = a else { panic!("{a:?}") };
+        assert!(avoid_ball, "it is in front of the ball and must go round it");
+        let aim = s.aim(ball);
+        assert!((target.pos - ball).dot(&aim) < -0.05, "behind the ball: {:?}", target.pos);
+    }
+
+    #[test]
+    fn an_aligned_attacker_pushes_toward_the_goal() {
+        let s = TeamSkills::default();
+        let w = world_with(Vec2::new(0.3, 0.0), [Some(Vec2::new(0.2, 0.0)), None, None]);
+        let t = target_of(s.attack(&w, w.ours[0].as_ref().unwrap()));
+        assert!(t.x > 0.4);
+    }
+
+    #[test]
+    fn attackers_do_not_pile_up() {
+        let s = TeamSkills::default();
+        let w = world_with(
+            Vec2::new(0.5, 0.1),
+            [Some(Vec2::new(0.1, 0.0)), Some(Vec2::new(0.2, 0.1)), Some(Vec2::new(0.0, -0.2))],
+        );
+        let actions = s.actions(&w, Formation::HEAVILY_OFFENSIVE);
+        let targets = actions.map(target_of);
+        for i in 0..3 {
+            for j in i + 1..3 {
+                assert!((targets[i] - targets[j]).norm() > 0.15, "{targets:?}");
+            }
+            assert!(!field::in_goal_area(targets[i], Goal::Opponent) || i == 1, "{targets:?}");
+        }
+    }
+
+    #[test]
+    fn unseen_robots_stop_and_wheels_are_finite() {
+        let s = TeamSkills::default();
+        let w = world_with(Vec2::new(0.0, 0.0), [Some(Vec2::new(-0.2, 0.0)), None, Some(Vec2::new(-0.6, 0.1))]);
+        for f in Formation::all() {
+            let wheels = s.commands(&w, f);
+            assert_eq!(wheels[1], WheelSpeeds::STOP);
+            assert!(wheels.iter().all(|w| w.left.is_finite() && w.right.is_finite()));
+        }
+    }
+}
