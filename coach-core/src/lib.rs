@@ -17,6 +17,7 @@
 //! | learning | [`reward`] | ball potential and event rewards |
 //! | control | [`motion`] | target → wheel speeds, obstacle avoidance |
 //! | skills | [`skills`] | attacker, defender, goalkeeper; a formation → three commands |
+//! | restarts | [`placement`] | kick-off, penalty, goal kick and free-ball placements |
 //!
 //! No public function panics on any input; the few `# Panics` sections say otherwise.
 #![no_std]
@@ -27,6 +28,7 @@ pub mod field;
 pub mod formation;
 pub mod motion;
 pub mod observation;
+pub mod placement;
 pub mod reward;
 pub mod robot;
 pub mod rules;

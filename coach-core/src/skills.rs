@@ -3,8 +3,8 @@
 //!
 //! - **Attacker**: the attacker nearest the ball (counting a detour when it stands in front of
 //!   the ball) goes to a point behind the ball on the line from the opponent's goal, then pushes
-//!   through it toward the goal. Close to a wall or corner it spins to sweep the ball toward the
-//!   goal. Other attackers take support positions behind the play instead of piling on, and stay
+//!   through it toward the goal. Close to a wall or corner, or locked head-on against an
+//!   opponent over a still ball, it spins to sweep the ball toward the goal. Other attackers take support positions behind the play instead of piling on, and stay
 //!   out of the opponent's goal area (two attackers there with the ball is an attack fault).
 //! - **Defender**: holds the point where the line from its own goal's centre to the ball crosses
 //!   its defence line, clears the ball away from the goal when it comes close, and never enters
@@ -113,7 +113,7 @@ fn clamp_to_field(p: Vec2) -> Vec2 {
 /// Moves a target out of the goal area in front of `goal`, so the robot's centre stays outside it
 /// with a margin.
 pub fn keep_out_of_area(p: Vec2, goal: Goal) -> Vec2 {
-    let margin = field::ROBOT_SIZE / 2.0 + 0.01;
+    let margin = field::ROBOT_SIZE / 2.0 + 0.03;
     let edge = HALF_LENGTH - GOAL_AREA_DEPTH - margin;
     let x = goal.sign() * p.x;
     if x > edge && libm::fabsf(p.y) < GOAL_AREA_WIDTH / 2.0 + margin { Vec2::new(goal.sign() * edge, p.y) } else { p }
@@ -160,17 +160,27 @@ impl TeamSkills {
         let on_wall = libm::fabsf(world.ball.pos.y) > HALF_WIDTH - p.wall_margin
             || libm::fabsf(world.ball.pos.x) > HALF_LENGTH - p.wall_margin;
         let aligned = normalized_or(ball - robot.pos, aim).dot(&aim) > p.push_alignment;
-        if on_wall && distance < field::ROBOT_SIZE && !aligned {
+        let contested = world.theirs.iter().flatten().any(|r| (r.pos - world.ball.pos).norm() < 0.09);
+        let stalled = contested && world.ball.vel.norm() < 0.08 && distance < 0.07;
+        if (on_wall && distance < field::ROBOT_SIZE && !aligned) || stalled {
             let sign = if cross(to_ball, aim) >= 0.0 { 1.0 } else { -1.0 };
             return Action::Spin(sign * self.motion.max_turn_rate);
         }
         if aligned && distance < 0.3 {
-            let target = Target::point(clamp_to_field(ball + aim * p.push_through));
+            let target = Target::point(keep_out_of_area(clamp_to_field(ball + aim * p.push_through), Goal::Own));
             return Action::Drive { target, avoid_ball: false };
         }
-        let behind = clamp_to_field(ball - aim * p.approach_distance);
         let in_front = (robot.pos - ball).dot(&aim) > -0.02;
-        Action::Drive { target: Target::point(behind), avoid_ball: in_front }
+        let spot = if in_front {
+            // Go round the ball on the side the robot is already on, then line up behind it.
+            let beside = Vec2::new(-aim.y, aim.x);
+            let sign = if beside.dot(&(robot.pos - ball)) >= 0.0 { 1.0 } else { -1.0 };
+            ball + beside * (sign * 2.0 * p.approach_distance) - aim * (p.approach_distance / 2.0)
+        } else {
+            ball - aim * p.approach_distance
+        };
+        let target = Target::point(keep_out_of_area(clamp_to_field(spot), Goal::Own));
+        Action::Drive { target, avoid_ball: in_front }
     }
 
     /// A supporting attacker's action: wait behind the play, out of the opponent's area.
@@ -269,6 +279,18 @@ impl TeamSkills {
         for (k, id) in keepers.iter().enumerate() {
             if let (Some(Some(robot)), Some(slot)) = (world.ours.get(*id), actions.get_mut(*id)) {
                 *slot = self.keep_goal(world, robot, k, keepers.len());
+            }
+        }
+        let keeper = keepers.first().copied();
+        for (id, (robot, slot)) in world.ours.iter().zip(actions.iter_mut()).enumerate() {
+            if let Some(robot) = robot
+                && Some(id) != keeper
+                && field::in_goal_area(robot.pos, Goal::Own)
+            {
+                // Anyone but the goalkeeper leaves the own area at once: with the ball there,
+                // a second robot inside is a penalty.
+                let exit = keep_out_of_area(Vec2::new(robot.pos.x, robot.pos.y), Goal::Own);
+                *slot = Action::Drive { target: Target::point(exit), avoid_ball: true };
             }
         }
         actions
@@ -375,7 +397,12 @@ mod tests {
         let Action::Drive { target, avoid_ball } = a else { panic!("{a:?}") };
         assert!(avoid_ball, "it is in front of the ball and must go round it");
         let aim = s.aim(ball);
-        assert!((target.pos - ball).dot(&aim) < -0.05, "behind the ball: {:?}", target.pos);
+        let offset = target.pos - ball;
+        assert!(offset.dot(&aim) < 0.0, "not past the ball: {:?}", target.pos);
+        assert!(cross(aim, offset).abs() > 0.1, "beside the ball, to go round it: {:?}", target.pos);
+        let behind = world_with(ball, [Some(Vec2::new(-0.3, 0.5)), None, None]);
+        let t = target_of(s.attack(&behind, behind.ours[0].as_ref().unwrap()));
+        assert!((t - ball).dot(&aim) < -0.05, "lines up behind the ball: {t:?}");
     }
 
     #[test]

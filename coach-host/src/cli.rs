@@ -1,0 +1,209 @@
+//! The `coach` command line.
+//!
+//! `coach play` plays matches in the simulator; `coach bench sim` measures how fast. Bad
+//! arguments (an unknown team, bad formation letters, a zero or negative duration) get a clear
+//! message and exit code 2, never a panic.
+
+use std::io::Write;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+
+use crate::sim::game::{self, MatchConfig, MatchResult};
+use crate::sim::referee::RefereeConfig;
+use crate::team::TeamSpec;
+
+/// coach-rl: a reinforcement-learned coach for IEEE Very Small Size Soccer.
+#[derive(Debug, Parser)]
+#[command(name = "coach", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Play matches in the built-in simulator.
+    Play(PlayArgs),
+    /// Measure performance.
+    Bench {
+        #[command(subcommand)]
+        what: BenchWhat,
+    },
+}
+
+#[derive(Debug, clap::Args)]
+struct PlayArgs {
+    /// The yellow team: balanced, offensive, heavily-offensive, ball-coach or formation:XYZ.
+    #[arg(long, default_value = "ball-coach")]
+    yellow: TeamSpec,
+    /// The blue team (same choices).
+    #[arg(long, default_value = "balanced")]
+    blue: TeamSpec,
+    /// Seed of the first match; match i uses seed + i.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Number of matches, played in parallel over the cores.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    matches: u32,
+    /// Length of each half in seconds (VSSS: 300).
+    #[arg(long, default_value_t = 300.0, value_parser = positive_seconds, allow_negative_numbers = true)]
+    half_secs: f32,
+    /// One JSON object per match on standard output instead of text.
+    #[arg(long)]
+    json: bool,
+    /// List every referee call of each match.
+    #[arg(long)]
+    events: bool,
+}
+
+#[derive(Debug, Subcommand)]
+enum BenchWhat {
+    /// Full matches single-threaded: frames per second and real-time factor, both teams' skills
+    /// and the referee included.
+    Sim {
+        /// Matches to play.
+        #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]
+        matches: u32,
+        /// Length of each half in seconds.
+        #[arg(long, default_value_t = 300.0, value_parser = positive_seconds, allow_negative_numbers = true)]
+        half_secs: f32,
+        /// Print `{"frames_per_sec": .., "real_time_factor": ..}`.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn positive_seconds(s: &str) -> Result<f32, String> {
+    let v: f32 = s.parse().map_err(|_| format!("'{s}' is not a number of seconds"))?;
+    if v.is_finite() && v > 0.0 { Ok(v) } else { Err(format!("the duration must be more than 0 seconds, not {s}")) }
+}
+
+fn match_config(seed: u64, half_secs: f32) -> MatchConfig {
+    MatchConfig { seed, referee: RefereeConfig { half_secs, ..RefereeConfig::default() }, ..MatchConfig::default() }
+}
+
+fn describe(r: &MatchResult) -> String {
+    let rtf = r.sim_seconds / r.wall_seconds.max(1e-9);
+    format!(
+        "seed {}: {} (yellow) {} × {} {} (blue) | penalties {}–{} | free balls {} | {} frames, {:.0} s simulated in {:.2} s ({:.0}× real time) | digest {}",
+        r.seed,
+        r.yellow,
+        r.goals_yellow,
+        r.goals_blue,
+        r.blue,
+        r.penalties_yellow,
+        r.penalties_blue,
+        r.free_balls,
+        r.frames,
+        r.sim_seconds,
+        r.wall_seconds,
+        rtf,
+        r.digest
+    )
+}
+
+fn play(args: &PlayArgs) -> Result<()> {
+    let bar = if args.matches > 1 && !args.json {
+        let bar = ProgressBar::new(u64::from(args.matches));
+        bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} matches, {elapsed} elapsed, eta {eta}")?);
+        bar
+    } else {
+        ProgressBar::hidden()
+    };
+    let results: Vec<MatchResult> = (0..args.matches)
+        .into_par_iter()
+        .map(|i| {
+            let config = match_config(args.seed + u64::from(i), args.half_secs);
+            let r = game::play(config, args.yellow.build(), args.blue.build());
+            bar.inc(1);
+            r
+        })
+        .collect();
+    bar.finish_and_clear();
+    let mut out = std::io::stdout().lock();
+    for r in &results {
+        if args.json {
+            writeln!(out, "{}", serde_json::to_string(r)?)?;
+            continue;
+        }
+        writeln!(out, "{}", describe(r))?;
+        if args.events {
+            for e in &r.events {
+                writeln!(out, "  {:7.2} s  {}", e.time, serde_json::to_string(&e.kind)?)?;
+            }
+        }
+    }
+    if results.len() > 1 && !args.json {
+        let n = results.len() as f64;
+        let sum = |f: fn(&MatchResult) -> u16| results.iter().map(|r| f64::from(f(r))).sum::<f64>();
+        let (gy, gb) = (sum(|r| r.goals_yellow), sum(|r| r.goals_blue));
+        let wins = results.iter().filter(|r| r.goals_yellow > r.goals_blue).count();
+        let losses = results.iter().filter(|r| r.goals_yellow < r.goals_blue).count();
+        writeln!(
+            out,
+            "{} matches: yellow {} {:.2} × {:.2} {} blue; yellow won {}, drew {}, lost {}; penalties per match {:.2}–{:.2}",
+            results.len(),
+            args.yellow,
+            gy / n,
+            gb / n,
+            args.blue,
+            wins,
+            results.len() - wins - losses,
+            losses,
+            sum(|r| r.penalties_yellow) / n,
+            sum(|r| r.penalties_blue) / n,
+        )?;
+    }
+    Ok(())
+}
+
+fn bench_sim(matches: u32, half_secs: f32, json: bool) -> Result<()> {
+    let start = Instant::now();
+    let mut frames = 0u64;
+    let mut sim_seconds = 0.0;
+    for i in 0..matches {
+        let yellow = TeamSpec::Fixed(coach_core::formation::Formation::BALANCED);
+        let blue = TeamSpec::Fixed(coach_core::formation::Formation::HEAVILY_OFFENSIVE);
+        let r = game::play(match_config(u64::from(i), half_secs), yellow.build(), blue.build());
+        frames += r.frames;
+        sim_seconds += r.sim_seconds;
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let fps = frames as f64 / wall;
+    let rtf = sim_seconds / wall;
+    if json {
+        println!("{}", serde_json::json!({ "frames_per_sec": fps, "real_time_factor": rtf }));
+    } else {
+        println!(
+            "bench sim: {matches} matches of 2 × {half_secs} s (balanced v heavily-offensive), {frames} frames in {wall:.2} s: {fps:.0} frames/s, {rtf:.0}× real time (one core)"
+        );
+    }
+    Ok(())
+}
+
+/// Runs the command line; the process exit code follows the outcome.
+pub fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() { ExitCode::from(2) } else { ExitCode::SUCCESS };
+        }
+    };
+    let outcome = match &cli.command {
+        Command::Play(args) => play(args),
+        Command::Bench { what: BenchWhat::Sim { matches, half_secs, json } } => bench_sim(*matches, *half_secs, *json),
+    };
+    match outcome {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("coach: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

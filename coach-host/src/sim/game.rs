@@ -1,0 +1,359 @@
+//! One simulated match: physics, referee and two team controllers, frame by frame.
+//!
+//! Each frame runs the deployment path: the physics state becomes a raw vision frame, each team
+//! validates it into its own team-relative [`World`] (exactly as `coach run` does with FIRASim
+//! vision), its controller answers with wheel speeds, the physics advances one frame, and the
+//! referee judges the result. A restart places both teams with coach-core's placements. Vision
+//! carries seeded Gaussian noise, as a camera does, so matches with different seeds differ. The
+//! whole trajectory is folded into a 64-bit FNV-1a digest: the same seed and the same binary give
+//! the same digest.
+
+use std::time::Instant;
+
+use coach_core::field::{Side, Vec2};
+use coach_core::formation::Formation;
+use coach_core::observation::MatchInfo;
+use coach_core::placement::{self, Situation};
+use coach_core::robot::WheelSpeeds;
+use coach_core::world::{ROBOTS_PER_TEAM, RawBall, RawFrame, RawRobot, TeamColor, World};
+use rand::SeedableRng;
+use rand_distr::{Distribution, Normal};
+use rand_pcg::Pcg64Mcg;
+use serde::Serialize;
+
+use super::physics::{NUM_ROBOTS, Physics, PhysicsConfig};
+use super::referee::{Event, Referee, RefereeConfig, Restart, Snapshot};
+use crate::team::TeamController;
+
+/// How a match is played.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MatchConfig {
+    /// The physics of the field, ball and robots.
+    pub physics: PhysicsConfig,
+    /// The referee's clock and rules.
+    pub referee: RefereeConfig,
+    /// Seed of the match: it decides the initial offsets of the robots and the vision noise.
+    pub seed: u64,
+    /// Standard deviation of the vision noise on positions, metres (0 for perfect vision).
+    pub vision_position_sd: f32,
+    /// Standard deviation of the vision noise on headings, radians.
+    pub vision_heading_sd: f32,
+}
+
+impl Default for MatchConfig {
+    fn default() -> Self {
+        MatchConfig {
+            physics: PhysicsConfig::default(),
+            referee: RefereeConfig::default(),
+            seed: 0,
+            vision_position_sd: 0.002,
+            vision_heading_sd: 0.01,
+        }
+    }
+}
+
+/// How a finished (or stopped) match went.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct MatchResult {
+    /// Seed of the match.
+    pub seed: u64,
+    /// Name of the yellow team's controller.
+    pub yellow: String,
+    /// Name of the blue team's controller.
+    pub blue: String,
+    /// Goals scored by yellow.
+    pub goals_yellow: u16,
+    /// Goals scored by blue.
+    pub goals_blue: u16,
+    /// Penalties called against yellow.
+    pub penalties_yellow: u16,
+    /// Penalties called against blue.
+    pub penalties_blue: u16,
+    /// Free balls called.
+    pub free_balls: u16,
+    /// Frames simulated.
+    pub frames: u64,
+    /// Simulated seconds.
+    pub sim_seconds: f64,
+    /// Wall-clock seconds it took.
+    pub wall_seconds: f64,
+    /// FNV-1a digest of the whole trajectory, as 16 hex digits.
+    pub digest: String,
+    /// Frames in which each of the 27 formations was in force, per team (yellow, blue).
+    #[serde(skip)]
+    pub formation_frames: [[u32; 27]; 2],
+    /// Every referee call.
+    pub events: Vec<Event>,
+}
+
+/// A 64-bit FNV-1a hash, fed frame by frame.
+#[derive(Clone, Copy, Debug)]
+pub struct Digest(u64);
+
+impl Digest {
+    /// The FNV-1a offset basis.
+    pub fn new() -> Digest {
+        Digest(0xcbf2_9ce4_8422_2325)
+    }
+
+    /// Folds bytes in.
+    pub fn write(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.0 ^= u64::from(*b);
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+
+    /// Folds the bits of a float in.
+    pub fn write_f32(&mut self, x: f32) {
+        self.write(&x.to_bits().to_le_bytes());
+    }
+
+    /// The hash so far.
+    pub fn value(&self) -> u64 {
+        self.0
+    }
+}
+
+impl Default for Digest {
+    fn default() -> Self {
+        Digest::new()
+    }
+}
+
+/// A match in progress.
+pub struct Match {
+    config: MatchConfig,
+    physics: Physics,
+    referee: Referee,
+    teams: [Box<dyn TeamController>; 2],
+    frames: u64,
+    digest: Digest,
+    formation_frames: [[u32; 27]; 2],
+    started: Instant,
+    last_raw: RawFrame,
+    rng: Pcg64Mcg,
+}
+
+fn color_index(color: TeamColor) -> usize {
+    match color {
+        TeamColor::Yellow => 0,
+        TeamColor::Blue => 1,
+    }
+}
+
+/// A small deterministic offset in [−0.01, 0.01) from the seed and a slot number.
+fn jitter(seed: u64, slot: u64) -> f32 {
+    let mut x = seed ^ slot.wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    x ^= x >> 33;
+    x = x.wrapping_mul(0xff51_afd7_ed55_8ccd);
+    x ^= x >> 33;
+    ((x >> 40) as f32 / (1u64 << 24) as f32 - 0.5) * 0.02
+}
+
+impl Match {
+    /// A match at its first kick-off, yellow kicking off.
+    pub fn new(config: MatchConfig, yellow: Box<dyn TeamController>, blue: Box<dyn TeamController>) -> Match {
+        let mut m = Match {
+            config,
+            physics: Physics::new(config.physics),
+            referee: Referee::new(config.referee),
+            teams: [yellow, blue],
+            frames: 0,
+            digest: Digest::new(),
+            formation_frames: [[0; 27]; 2],
+            started: Instant::now(),
+            last_raw: RawFrame::default(),
+            rng: Pcg64Mcg::seed_from_u64(config.seed),
+        };
+        for team in m.teams.iter_mut() {
+            team.reset();
+        }
+        m.apply(Restart { kicker: Some(TeamColor::Yellow), situation: Situation::KickOff }, true);
+        m.last_raw = m.vision();
+        m
+    }
+
+    /// Places both teams and the ball for a restart.
+    fn apply(&mut self, restart: Restart, jittered: bool) {
+        let mut ball = Vec2::zeros();
+        for color in [TeamColor::Yellow, TeamColor::Blue] {
+            let side = self.referee.side(color);
+            let situation = match restart.situation {
+                Situation::FreeBall(q) => {
+                    Situation::FreeBall(coach_core::field::Quadrant::of(side.to_team(q.free_ball_mark())))
+                }
+                other => other,
+            };
+            let kicking = restart.kicker == Some(color);
+            let formation = self.teams[color_index(color)].formation();
+            let p = placement::place(situation, kicking, formation);
+            if kicking || restart.kicker.is_none() {
+                ball = side.to_absolute(p.ball);
+            }
+            for (id, pose) in p.robots.iter().enumerate() {
+                let slot = color_index(color) * ROBOTS_PER_TEAM + id;
+                let mut pos = side.to_absolute(pose.pos);
+                if jittered {
+                    pos += Vec2::new(
+                        jitter(self.config.seed, 2 * slot as u64),
+                        jitter(self.config.seed, 2 * slot as u64 + 1),
+                    );
+                }
+                let heading = match side {
+                    Side::Left => pose.heading,
+                    Side::Right => pose.heading + std::f32::consts::PI,
+                };
+                self.physics.place_robot(slot, pos, heading);
+            }
+        }
+        if let (None, Situation::FreeBall(q)) = (restart.kicker, restart.situation) {
+            ball = q.free_ball_mark();
+        }
+        self.physics.place_ball(ball, Vec2::zeros());
+    }
+
+    /// The physics state as a vision system would report it: absolute frame, every robot seen,
+    /// positions and headings with the configured noise.
+    fn vision(&mut self) -> RawFrame {
+        let position = Normal::new(0.0, self.config.vision_position_sd.max(0.0)).ok();
+        let heading = Normal::new(0.0, self.config.vision_heading_sd.max(0.0)).ok();
+        let rng = &mut self.rng;
+        let mut noise = |d: &Option<Normal<f32>>| d.as_ref().map_or(0.0, |d| d.sample(rng));
+        let b = self.physics.ball();
+        let ball = RawBall { x: b.pos.x + noise(&position), y: b.pos.y + noise(&position), vx: b.vel.x, vy: b.vel.y };
+        let mut raw = RawFrame { ball: Some(ball), ..RawFrame::default() };
+        for (slot, r) in self.physics.robots().iter().enumerate() {
+            let robot = RawRobot {
+                id: (slot % ROBOTS_PER_TEAM) as u32,
+                x: r.pos.x + noise(&position),
+                y: r.pos.y + noise(&position),
+                orientation: r.heading + noise(&heading),
+                vx: r.vel.x,
+                vy: r.vel.y,
+                vorientation: r.omega,
+            };
+            let team = if slot < ROBOTS_PER_TEAM { &mut raw.yellow } else { &mut raw.blue };
+            // At most six robots in capacity-eight lists.
+            let _ = team.push(robot);
+        }
+        raw
+    }
+
+    /// The last vision frame (absolute frame).
+    pub fn raw_frame(&self) -> &RawFrame {
+        &self.last_raw
+    }
+
+    /// The referee.
+    pub fn referee(&self) -> &Referee {
+        &self.referee
+    }
+
+    /// Whether full time has been called.
+    pub fn finished(&self) -> bool {
+        self.referee.finished()
+    }
+
+    /// The match situation as `color` sees it.
+    pub fn info(&self, color: TeamColor) -> MatchInfo {
+        MatchInfo {
+            goals_for: self.referee.goals(color),
+            goals_against: self.referee.goals(color.other()),
+            time_left: self.referee.time_left(),
+        }
+    }
+
+    /// The world as `color` sees it this frame, or `None` if vision would be refused.
+    pub fn world(&self, color: TeamColor) -> Option<World> {
+        World::from_raw(&self.last_raw, color, self.referee.side(color)).ok()
+    }
+
+    /// A team's controller.
+    pub fn team_mut(&mut self, color: TeamColor) -> &mut dyn TeamController {
+        self.teams[color_index(color)].as_mut()
+    }
+
+    /// Plays one frame and returns the restart the referee called, if any.
+    pub fn step(&mut self) -> Option<Restart> {
+        let mut commands = [WheelSpeeds::STOP; NUM_ROBOTS];
+        for color in [TeamColor::Yellow, TeamColor::Blue] {
+            let c = color_index(color);
+            let info = self.info(color);
+            let Some(world) = self.world(color) else {
+                continue;
+            };
+            let out = self.teams[c].control(&world, &info);
+            self.formation_frames[c][usize::from(out.formation.index())] += 1;
+            commands[c * ROBOTS_PER_TEAM..(c + 1) * ROBOTS_PER_TEAM].copy_from_slice(&out.wheels);
+        }
+        self.physics.step_frame(&commands, self.config.referee.frame_dt);
+        self.frames += 1;
+        let robots = self.physics.robots();
+        let snapshot = Snapshot {
+            ball: self.physics.ball().pos,
+            yellow: [robots[0].pos, robots[1].pos, robots[2].pos],
+            blue: [robots[3].pos, robots[4].pos, robots[5].pos],
+        };
+        let restart = self.referee.observe(&snapshot);
+        if let Some(r) = restart {
+            self.apply(r, false);
+        }
+        self.last_raw = self.vision();
+        self.fold_digest();
+        restart
+    }
+
+    fn fold_digest(&mut self) {
+        let b = self.physics.ball();
+        self.digest.write_f32(b.pos.x);
+        self.digest.write_f32(b.pos.y);
+        for r in self.physics.robots() {
+            self.digest.write_f32(r.pos.x);
+            self.digest.write_f32(r.pos.y);
+            self.digest.write_f32(r.heading);
+        }
+    }
+
+    /// Plays to full time.
+    pub fn run(&mut self) {
+        while !self.finished() {
+            self.step();
+        }
+    }
+
+    /// The result so far.
+    pub fn result(&self) -> MatchResult {
+        let r = &self.referee;
+        MatchResult {
+            seed: self.config.seed,
+            yellow: self.teams[0].name(),
+            blue: self.teams[1].name(),
+            goals_yellow: r.goals(TeamColor::Yellow),
+            goals_blue: r.goals(TeamColor::Blue),
+            penalties_yellow: r.penalties(TeamColor::Yellow),
+            penalties_blue: r.penalties(TeamColor::Blue),
+            free_balls: r.free_balls(),
+            frames: self.frames,
+            sim_seconds: self.frames as f64 * f64::from(self.config.referee.frame_dt),
+            wall_seconds: self.started.elapsed().as_secs_f64(),
+            digest: format!("{:016x}", self.digest.value()),
+            formation_frames: self.formation_frames,
+            events: r.events().to_vec(),
+        }
+    }
+
+    /// The formation most played by `color` so far.
+    pub fn main_formation(&self, color: TeamColor) -> Formation {
+        let counts = &self.formation_frames[color_index(color)];
+        let best = (0..27u8).max_by_key(|i| (counts[usize::from(*i)], std::cmp::Reverse(*i))).unwrap_or(0);
+        Formation::from_index(best).unwrap_or(Formation::BALANCED)
+    }
+}
+
+/// Plays one whole match.
+pub fn play(config: MatchConfig, yellow: Box<dyn TeamController>, blue: Box<dyn TeamController>) -> MatchResult {
+    let mut m = Match::new(config, yellow, blue);
+    m.run();
+    m.result()
+}
