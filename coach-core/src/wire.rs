@@ -321,6 +321,16 @@ pub struct DecoderStats {
 }
 
 impl DecoderStats {
+    /// All counters at zero.
+    pub const ZERO: DecoderStats = DecoderStats {
+        frames_ok: 0,
+        rejected_crc: 0,
+        rejected_cobs: 0,
+        rejected_oversize: 0,
+        rejected_other: 0,
+        bytes: 0,
+    };
+
     fn record<T>(&mut self, result: &Result<T, DecodeError>) {
         let counter = match result {
             Ok(_) => &mut self.frames_ok,
@@ -358,18 +368,7 @@ impl<const N: usize> FrameDecoder<N> {
     /// A decoder waiting for the start of a frame.
     pub const fn new() -> Self {
         const { assert!(N >= MAX_FRAME_LEN, "FrameDecoder<N> needs N >= MAX_FRAME_LEN") };
-        FrameDecoder {
-            run: heapless::Vec::new(),
-            overflowed: false,
-            stats: DecoderStats {
-                frames_ok: 0,
-                rejected_crc: 0,
-                rejected_cobs: 0,
-                rejected_oversize: 0,
-                rejected_other: 0,
-                bytes: 0,
-            },
-        }
+        FrameDecoder { run: heapless::Vec::new(), overflowed: false, stats: DecoderStats::ZERO }
     }
 
     /// Feeds a chunk of the stream, calling `on_frame` with each frame it completes or rejects.

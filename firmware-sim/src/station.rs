@@ -110,14 +110,7 @@ impl BaseStation {
             tripped: false,
             trip_unreported: false,
             stats: StationStats {
-                decoder: DecoderStats {
-                    frames_ok: 0,
-                    rejected_crc: 0,
-                    rejected_cobs: 0,
-                    rejected_oversize: 0,
-                    rejected_other: 0,
-                    bytes: 0,
-                },
+                decoder: DecoderStats::ZERO,
                 frames_applied: 0,
                 stops: 0,
                 seq_gaps: 0,

@@ -298,6 +298,12 @@ impl Match {
         let restart = self.referee.observe(&snapshot);
         if let Some(r) = restart {
             self.apply(r, false);
+        } else {
+            for (color, id, pos) in self.referee.put_back_strays(&snapshot) {
+                let slot = color_index(color) * ROBOTS_PER_TEAM + id;
+                let heading = robots.get(slot).map_or(0.0, |r| r.heading);
+                self.physics.place_robot(slot, pos, heading);
+            }
         }
         self.last_raw = self.vision();
         self.fold_digest();

@@ -1,5 +1,5 @@
 //! The simulator's referee: the match clock, goals, penalties, goal kicks, free balls and
-//! kick-offs, judged with coach-core's rules on what the physics says each frame.
+//! kick-offs, robots put back inside the walls, judged with coach-core's rules on what the physics says each frame.
 //!
 //! The referee sees a [`Snapshot`] (absolute coordinates) after every frame and answers with the
 //! [`Restart`] it calls, if any; the match then places both teams with coach-core's placements.
@@ -72,6 +72,13 @@ pub enum EventKind {
     },
     /// The teams change sides.
     HalfTime,
+    /// A robot found outside the walls was put back on the field.
+    RobotPutBack {
+        /// Its team.
+        team: TeamColor,
+        /// Its id.
+        id: u8,
+    },
     /// The match is over.
     FullTime,
 }
@@ -288,6 +295,30 @@ impl Referee {
         self.restart(None, Situation::FreeBall(quadrant), quadrant.free_ball_mark())
     }
 
+    /// Robots outside the walls (squeezed through by a collision), each with the point inside
+    /// the field it is put back at; every one is logged.
+    pub fn put_back_strays(&mut self, snap: &Snapshot) -> Vec<(TeamColor, usize, Vec2)> {
+        const SLACK: f32 = 0.02;
+        let outside = |p: Vec2| {
+            let (ax, ay) = (p.x.abs(), p.y.abs());
+            ax > field::HALF_LENGTH + field::GOAL_DEPTH + SLACK
+                || ay > field::HALF_WIDTH + SLACK
+                || (ax > field::HALF_LENGTH + SLACK && ay > field::GOAL_WIDTH / 2.0 + SLACK)
+        };
+        let mut strays = Vec::new();
+        for (color, robots) in [(TeamColor::Yellow, snap.yellow), (TeamColor::Blue, snap.blue)] {
+            for (id, p) in robots.iter().enumerate() {
+                if outside(*p) || !p.x.is_finite() || !p.y.is_finite() {
+                    let back = Vec2::new(p.x.clamp(-0.65, 0.65), p.y.clamp(-0.55, 0.55));
+                    let back = if back.x.is_finite() && back.y.is_finite() { back } else { Vec2::zeros() };
+                    self.log(EventKind::RobotPutBack { team: color, id: id as u8 });
+                    strays.push((color, id, back));
+                }
+            }
+        }
+        strays
+    }
+
     fn call_penalty(&mut self, against: TeamColor, ball: Vec2) -> Option<Restart> {
         self.penalties[index(against)] += 1;
         self.log(EventKind::PenaltyKick { against });
@@ -386,6 +417,18 @@ mod tests {
         assert_eq!(restart.unwrap().situation, Situation::FreeBall(Quadrant::Three));
         assert!((frames as f32 / 60.0 - 10.0).abs() < 0.1, "after 10 s: {frames}");
         assert_eq!(r.free_balls(), 1);
+    }
+
+    #[test]
+    fn robots_outside_the_walls_are_put_back() {
+        let mut r = Referee::new(config());
+        let mut s = snapshot(Vec2::zeros());
+        assert!(r.put_back_strays(&s).is_empty());
+        s.blue[2] = Vec2::new(0.2, 0.75);
+        s.yellow[0] = Vec2::new(-0.80, 0.0);
+        let strays = r.put_back_strays(&s);
+        assert_eq!(strays, vec![(TeamColor::Blue, 2, Vec2::new(0.2, 0.55))], "a robot in its goal is not a stray");
+        assert_eq!(r.events().last().unwrap().kind, EventKind::RobotPutBack { team: TeamColor::Blue, id: 2 });
     }
 
     #[test]
