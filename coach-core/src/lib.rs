@@ -13,22 +13,29 @@
 //! | memory | [`stack`] | the fixed-size frame stack |
 //! | input | [`observation`] | per-frame features and the stacked policy input |
 //! | output | [`formation`] | roles, formations, the 27 actions |
+//! | decision | [`policy`] | the policy trait, network outputs → formation |
+//! | inference | [`mlp`] | compiled model blobs, a no-alloc MLP policy |
 //! | rules | [`rules`] | goals, penalties, attack faults |
 //! | learning | [`reward`] | ball potential and event rewards |
 //! | control | [`motion`] | target → wheel speeds, obstacle avoidance |
 //! | skills | [`skills`] | attacker, defender, goalkeeper; a formation → three commands |
 //! | restarts | [`placement`] | kick-off, penalty, goal kick and free-ball placements |
+//! | loop | [`coach`] | one frame in, wheel commands out: observe, decide, act |
+//! | radio | [`wire`] | the command and reply frames to the robots |
 //!
 //! No public function panics on any input; the few `# Panics` sections say otherwise.
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod coach;
 pub mod field;
 pub mod formation;
+pub mod mlp;
 pub mod motion;
 pub mod observation;
 pub mod placement;
+pub mod policy;
 pub mod reward;
 pub mod robot;
 pub mod rules;

@@ -1,6 +1,7 @@
 //! The `coach` command line.
 //!
-//! `coach play` plays matches in the simulator; `coach bench sim` measures how fast. Bad
+//! `coach play` plays matches in the simulator; `coach bench sim` measures how fast; `coach model`
+//! inspects, runs and creates ONNX policy models ([`crate::model::command`]). Bad
 //! arguments (an unknown team, bad formation letters, a zero or negative duration) get a clear
 //! message and exit code 2, never a panic.
 
@@ -29,6 +30,13 @@ pub struct Cli {
 enum Command {
     /// Play matches in the built-in simulator.
     Play(PlayArgs),
+    /// Train a coach with reinforcement learning (Double DQN or DDPG) and export it to ONNX.
+    Train(crate::train::command::TrainArgs),
+    /// Inspect, run and create ONNX policy models.
+    Model {
+        #[command(subcommand)]
+        what: crate::model::ModelCommand,
+    },
     /// Measure performance.
     Bench {
         #[command(subcommand)]
@@ -197,6 +205,8 @@ pub fn main() -> ExitCode {
     };
     let outcome = match &cli.command {
         Command::Play(args) => play(args),
+        Command::Model { what } => crate::model::command::run(what),
+        Command::Train(args) => crate::train::command::run(args),
         Command::Bench { what: BenchWhat::Sim { matches, half_secs, json } } => bench_sim(*matches, *half_secs, *json),
     };
     match outcome {

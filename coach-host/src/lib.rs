@@ -5,9 +5,15 @@
 //! | module | what it is |
 //! |---|---|
 //! | [`sim`] | rapier2d physics, the referee, one match frame by frame |
-//! | [`team`] | team controllers: fixed formations and the ball-position coach |
+//! | [`team`] | team controllers: fixed formations, the ball-position coach, learned policies |
+//! | [`model`] | policy networks: plain specs, ONNX files, tract inference |
+//! | [`learned`] | learned policies as team controllers, through coach-core's coach loop |
+//! | [`train`] | the training environment, DDQN and DDPG, `coach train` |
 //! | [`cli`] | the `coach` command line |
 
 pub mod cli;
+pub mod learned;
+pub mod model;
 pub mod sim;
 pub mod team;
+pub mod train;

@@ -2,11 +2,15 @@
 //!
 //! Every controller ends in coach-core's [`TeamSkills`]: the formation is the only thing they
 //! choose. A [`TeamSpec`] names a controller on the command line: `balanced` (GDA), `offensive`
-//! (GAA), `heavily-offensive` (AAA), `formation:XYZ` with letters A, D, G, or `ball-coach`, the
-//! deterministic coach that picks the formation from where the ball is, as a LARC team does.
+//! (GAA), `heavily-offensive` (AAA), `formation:XYZ` with letters A, D, G, `ball-coach`, the
+//! deterministic coach that picks the formation from where the ball is, as a LARC team does, or
+//! `onnx:PATH`, a learned policy (loaded when the name is parsed, so a bad file is refused before
+//! any match starts).
 
 use std::fmt;
+use std::path::PathBuf;
 use std::str::FromStr;
+use std::sync::Arc;
 
 use coach_core::formation::Formation;
 use coach_core::observation::MatchInfo;
@@ -31,8 +35,13 @@ pub trait TeamController: Send {
     fn reset(&mut self) {}
     /// The formation in force (used to place the team at restarts).
     fn formation(&self) -> Formation;
-    /// One frame: the world in the team frame, or why vision was refused.
+    /// One frame: the world in the team frame.
     fn control(&mut self, world: &World, info: &MatchInfo) -> TeamOutput;
+    /// Imposes a formation from outside (the training environment's learner); returns whether
+    /// this controller takes one.
+    fn set_formation(&mut self, _formation: Formation) -> bool {
+        false
+    }
 }
 
 /// A team that always plays one formation.
@@ -62,6 +71,11 @@ impl TeamController for FixedFormation {
 
     fn control(&mut self, world: &World, _info: &MatchInfo) -> TeamOutput {
         TeamOutput { formation: self.formation, wheels: self.skills.commands(world, self.formation) }
+    }
+
+    fn set_formation(&mut self, formation: Formation) -> bool {
+        self.formation = formation;
+        true
     }
 }
 
@@ -141,6 +155,23 @@ impl TeamController for BallCoach {
     }
 }
 
+/// A learned policy named on the command line, loaded.
+#[derive(Clone, Debug)]
+pub struct LearnedSpec {
+    /// Where it was loaded from.
+    pub path: PathBuf,
+    /// The compiled network.
+    pub policy: Arc<crate::learned::OwnedMlp>,
+}
+
+impl PartialEq for LearnedSpec {
+    fn eq(&self, other: &Self) -> bool {
+        self.path == other.path
+    }
+}
+
+impl Eq for LearnedSpec {}
+
 /// A team named on the command line.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum TeamSpec {
@@ -148,6 +179,8 @@ pub enum TeamSpec {
     Fixed(Formation),
     /// The ball-position coach.
     BallCoach,
+    /// A learned policy.
+    Learned(LearnedSpec),
 }
 
 /// Why a team name was not understood.
@@ -155,9 +188,17 @@ pub enum TeamSpec {
 pub enum TeamSpecError {
     /// Not one of the known names.
     #[error(
-        "unknown team '{0}': use balanced, offensive, heavily-offensive, ball-coach or formation:XYZ (X, Y, Z in A, D, G)"
+        "unknown team '{0}': use balanced, offensive, heavily-offensive, ball-coach, formation:XYZ (X, Y, Z in A, D, G) or onnx:PATH"
     )]
     Unknown(String),
+    /// `onnx:` followed by a model that could not be loaded.
+    #[error("cannot use the model in '{spec}': {reason}")]
+    BadModel {
+        /// The text given.
+        spec: String,
+        /// Why the model was refused.
+        reason: String,
+    },
     /// `formation:` followed by something that is not a formation.
     #[error("bad formation in '{spec}': {reason}")]
     BadFormation {
@@ -177,6 +218,12 @@ impl FromStr for TeamSpec {
             "offensive" => Ok(TeamSpec::Fixed(Formation::OFFENSIVE)),
             "heavily-offensive" => Ok(TeamSpec::Fixed(Formation::HEAVILY_OFFENSIVE)),
             "ball-coach" => Ok(TeamSpec::BallCoach),
+            _ if s.starts_with("onnx:") => {
+                let path = PathBuf::from(&s["onnx:".len()..]);
+                let policy = crate::learned::OwnedMlp::load(&path)
+                    .map_err(|e| TeamSpecError::BadModel { spec: s.to_string(), reason: format!("{e:#}") })?;
+                Ok(TeamSpec::Learned(LearnedSpec { path, policy: Arc::new(policy) }))
+            }
             _ => match s.strip_prefix("formation:") {
                 Some(letters) => letters
                     .parse()
@@ -196,6 +243,7 @@ impl fmt::Display for TeamSpec {
             TeamSpec::Fixed(x) if *x == Formation::HEAVILY_OFFENSIVE => write!(f, "heavily-offensive"),
             TeamSpec::Fixed(x) => write!(f, "formation:{x}"),
             TeamSpec::BallCoach => write!(f, "ball-coach"),
+            TeamSpec::Learned(l) => write!(f, "onnx:{}", l.path.display()),
         }
     }
 }
@@ -206,6 +254,9 @@ impl TeamSpec {
         match self {
             TeamSpec::Fixed(f) => Box::new(FixedFormation::new(*f)),
             TeamSpec::BallCoach => Box::new(BallCoach::new()),
+            TeamSpec::Learned(l) => {
+                Box::new(crate::learned::LearnedTeam::new(format!("onnx:{}", l.path.display()), (*l.policy).clone()))
+            }
         }
     }
 }

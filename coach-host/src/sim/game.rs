@@ -269,6 +269,12 @@ impl Match {
         World::from_raw(&self.last_raw, color, self.referee.side(color)).ok()
     }
 
+    /// Rearranges the field by hand (tests and scripted situations), then refreshes vision.
+    pub fn arrange(&mut self, place: impl FnOnce(&mut Physics)) {
+        place(&mut self.physics);
+        self.last_raw = self.vision();
+    }
+
     /// A team's controller.
     pub fn team_mut(&mut self, color: TeamColor) -> &mut dyn TeamController {
         self.teams[color_index(color)].as_mut()

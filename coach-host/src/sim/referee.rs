@@ -116,6 +116,7 @@ pub struct Restart {
 #[derive(Clone, Debug)]
 pub struct Referee {
     config: RefereeConfig,
+    frames: u64,
     time: f32,
     half: u8,
     yellow_side: Side,
@@ -142,6 +143,7 @@ impl Referee {
         let yellow_side = if config.yellow_starts_left { Side::Left } else { Side::Right };
         let mut referee = Referee {
             config,
+            frames: 0,
             time: 0.0,
             half: 1,
             yellow_side,
@@ -173,6 +175,16 @@ impl Referee {
     /// Match time, seconds.
     pub fn time(&self) -> f32 {
         self.time
+    }
+
+    /// Frames in one half (at least one).
+    pub fn frames_per_half(&self) -> u64 {
+        ((f64::from(self.config.half_secs) / f64::from(self.config.frame_dt)).round() as u64).max(1)
+    }
+
+    /// The half being played: 1 or 2.
+    pub fn half(&self) -> u8 {
+        self.half
     }
 
     /// Fraction of the whole match still to play.
@@ -235,9 +247,9 @@ impl Referee {
         if self.finished {
             return None;
         }
-        self.time += self.config.frame_dt;
-        let half_end = self.config.half_secs * f32::from(self.half);
-        if self.time >= half_end {
+        self.frames += 1;
+        self.time = (self.frames as f64 * f64::from(self.config.frame_dt)) as f32;
+        if self.frames >= self.frames_per_half() * u64::from(self.half) {
             if self.half >= 2 {
                 self.finished = true;
                 self.log(EventKind::FullTime);

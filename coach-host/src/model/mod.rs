@@ -1,0 +1,133 @@
+//! Policy networks on the host: the plain [`MlpSpec`] trainers produce, ONNX files to store and
+//! exchange them, tract-onnx to run them, and the `coach model` commands.
+//!
+//! | module | what it is |
+//! |---|---|
+//! | [`spec`] | the network as plain data, its validation, seeded random init, a reference forward pass |
+//! | [`onnx`] | writing an [`MlpSpec`] as ONNX and reading it back |
+//! | [`summary`] | what any ONNX file declares, for `coach model inspect` |
+//! | [`tract_policy`] | an ONNX model optimised once by tract and run per observation |
+//! | [`command`] | the `coach model` subcommands |
+//!
+//! Every failure on a bad file (missing, truncated, not ONNX, unsupported ops, wrong shapes,
+//! wrong observation version) is a [`ModelError`] naming the file and the problem, never a panic.
+
+pub mod command;
+pub mod onnx;
+pub mod spec;
+pub mod summary;
+pub mod tract_policy;
+
+use std::path::PathBuf;
+
+pub use command::ModelCommand;
+pub use spec::{Activation, DenseLayer, Mapping, MlpSpec, SpecError};
+pub use tract_policy::TractPolicy;
+
+/// What went wrong reading, writing or running a model.
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    /// The file could not be read.
+    #[error("cannot read {}: {cause}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's reason.
+        cause: std::io::Error,
+    },
+    /// The file could not be written.
+    #[error("cannot write {}: {cause}", path.display())]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's reason.
+        cause: std::io::Error,
+    },
+    /// The file is not an ONNX model at all.
+    #[error("{} is not an ONNX model: {detail}", path.display())]
+    NotOnnx {
+        /// The file.
+        path: PathBuf,
+        /// Why not.
+        detail: String,
+    },
+    /// An ONNX model, but not of the shape this code handles (an op, attribute or structure).
+    #[error("{}: {detail}", path.display())]
+    Unsupported {
+        /// The file.
+        path: PathBuf,
+        /// What was found.
+        detail: String,
+    },
+    /// A tensor or graph input/output of the wrong shape or type.
+    #[error("{}: {detail}", path.display())]
+    Shape {
+        /// The file.
+        path: PathBuf,
+        /// Expected against found.
+        detail: String,
+    },
+    /// A coach metadata entry missing or unreadable.
+    #[error("{}: metadata `{key}` {detail}", path.display())]
+    Metadata {
+        /// The file.
+        path: PathBuf,
+        /// The metadata key.
+        key: String,
+        /// What is wrong with it.
+        detail: String,
+    },
+    /// A model made for another observation layout.
+    #[error(
+        "{} was made for observation v{found}, but this coach-core builds observation v{expected}: retrain or re-export it",
+        path.display()
+    )]
+    ObsVersion {
+        /// The file.
+        path: PathBuf,
+        /// The version the model records.
+        found: u32,
+        /// [`coach_core::observation::OBS_VERSION`].
+        expected: u32,
+    },
+    /// The network itself is malformed.
+    #[error("{}: {cause}", path.display())]
+    Spec {
+        /// The file, or a description of where the network came from.
+        path: PathBuf,
+        /// What is malformed.
+        cause: SpecError,
+    },
+    /// tract refused or failed to run the model.
+    #[error("{}: tract could not {stage} the model: {cause:#}", path.display())]
+    Tract {
+        /// The file.
+        path: PathBuf,
+        /// `load`, `optimise` or `run`.
+        stage: &'static str,
+        /// tract's error chain.
+        cause: anyhow::Error,
+    },
+    /// The outputs select no formation (NaN where a value is needed).
+    #[error("{}: the outputs select no formation: {cause}", path.display())]
+    NoFormation {
+        /// The file.
+        path: PathBuf,
+        /// coach-core's reason.
+        cause: coach_core::policy::PolicyError,
+    },
+    /// An observation of the wrong length.
+    #[error("the observation has {found} values, the model expects {expected}")]
+    InputLength {
+        /// The model's input width.
+        expected: usize,
+        /// The observation's length.
+        found: usize,
+    },
+    /// Caller metadata that would overwrite a key written from the spec.
+    #[error("metadata key `{0}` is written from the network itself and cannot be given")]
+    ReservedMetadata(String),
+}
+
+/// The result of model operations.
+pub type Result<T, E = ModelError> = std::result::Result<T, E>;

@@ -1,0 +1,365 @@
+//! DDPG, in one file (after CleanRL's `ddpg_continuous_action.py`).
+//!
+//! The actor maps the stacked observation to three tanh outputs, one per robot, that coach-core
+//! turns into roles (below −0.34 attacker, below 0.34 defender, else goalkeeper). The critic values
+//! (observation, action) pairs. Exploration adds Ornstein–Uhlenbeck noise (time-correlated, so a
+//! formation is held for a while rather than flickering); targets are soft-updated with τ. Every
+//! default is the paper's code's value unless its doc says otherwise. Each episode is logged
+//! (return, goals, penalties, critic and actor loss, noise scale, formation counts).
+
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail, ensure};
+use candle_core::{Device, Tensor};
+use candle_nn::{AdamW, Optimizer, ParamsAdamW};
+use coach_core::formation::{FORMATION_COUNT, Formation};
+use coach_core::observation::OBS_DIM;
+use indicatif::ProgressBar;
+use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution, StandardNormal};
+use rand_pcg::Pcg64Mcg;
+use serde::{Deserialize, Serialize};
+
+use super::ddqn::TrainSummary;
+use super::env::{EnvConfig, VecEnv};
+use super::net::Mlp;
+use super::replay::Replay;
+use super::run::{EpisodeLog, EpisodeLogger, Opponents, RunPaths, paper_opponents};
+use crate::model::spec::{Activation, Mapping};
+
+/// Actor outputs: one per robot.
+pub const ACTION_DIM: usize = 3;
+
+/// Everything a DDPG run depends on.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DdpgConfig {
+    /// Episodes to play, all environments together.
+    pub episodes: u32,
+    /// Seed of weights, noise, replay sampling, opponents and match seeds.
+    pub seed: u64,
+    /// Environments stepped in parallel.
+    pub envs: usize,
+    /// Opponents, one drawn at random each episode (the paper's three).
+    pub opponents: Vec<String>,
+    /// The environment.
+    pub env: EnvConfig,
+    /// Hidden layer widths of actor and critic (paper: 128, 128).
+    pub hidden: Vec<usize>,
+    /// Actor learning rate (paper: 5e-4).
+    pub actor_learning_rate: f64,
+    /// Critic learning rate (paper: 3e-4).
+    pub critic_learning_rate: f64,
+    /// Discount per decision (paper: 0.99).
+    pub gamma: f32,
+    /// Soft target update rate (paper: 0.005).
+    pub tau: f64,
+    /// Transitions the replay keeps.
+    pub replay_capacity: usize,
+    /// Transitions per gradient step.
+    pub batch_size: usize,
+    /// Transitions stored before the first gradient step.
+    pub learning_starts: usize,
+    /// Gradient steps per environment decision (paper: 1).
+    pub updates_per_step: f32,
+    /// Ornstein–Uhlenbeck mean reversion θ (paper: 0.15).
+    pub ou_theta: f32,
+    /// Ornstein–Uhlenbeck scale σ at the start (paper: 0.3).
+    pub ou_sigma: f32,
+    /// σ at the end of training, reached linearly (the paper keeps 0.3 throughout).
+    pub ou_sigma_end: f32,
+    /// Episodes between checkpoints.
+    pub checkpoint_every: u32,
+}
+
+impl Default for DdpgConfig {
+    fn default() -> Self {
+        DdpgConfig {
+            episodes: 600,
+            seed: 1,
+            envs: 2,
+            opponents: paper_opponents(),
+            env: EnvConfig::default(),
+            hidden: vec![128, 128],
+            actor_learning_rate: 5e-4,
+            critic_learning_rate: 3e-4,
+            gamma: 0.99,
+            tau: 0.005,
+            replay_capacity: 500_000,
+            batch_size: 32,
+            learning_starts: 1000,
+            updates_per_step: 1.0,
+            ou_theta: 0.15,
+            ou_sigma: 0.3,
+            ou_sigma_end: 0.3,
+            checkpoint_every: 50,
+        }
+    }
+}
+
+/// Ornstein–Uhlenbeck noise, one process per actor output: `x ← x + θ(0 − x) + σ·N(0, 1)`
+/// per decision.
+#[derive(Clone, Debug)]
+pub struct OuNoise {
+    state: [f32; ACTION_DIM],
+    theta: f32,
+}
+
+impl OuNoise {
+    /// Noise at rest.
+    pub fn new(theta: f32) -> OuNoise {
+        OuNoise { state: [0.0; ACTION_DIM], theta }
+    }
+
+    /// Back to rest (a new episode).
+    pub fn reset(&mut self) {
+        self.state = [0.0; ACTION_DIM];
+    }
+
+    /// The next noise sample at scale `sigma`.
+    pub fn sample(&mut self, sigma: f32, rng: &mut Pcg64Mcg) -> [f32; ACTION_DIM] {
+        for x in self.state.iter_mut() {
+            let n: f32 = StandardNormal.sample(rng);
+            *x += -self.theta * *x + sigma * n;
+        }
+        self.state
+    }
+}
+
+fn sigma_at(config: &DdpgConfig, episode: u32) -> f32 {
+    let t = episode as f32 / config.episodes.max(1) as f32;
+    config.ou_sigma + (config.ou_sigma_end - config.ou_sigma) * t.clamp(0.0, 1.0)
+}
+
+fn networks(config: &DdpgConfig, rng: &mut Pcg64Mcg) -> Result<(Mlp, Mlp)> {
+    let mut actor_dims = vec![OBS_DIM];
+    actor_dims.extend(&config.hidden);
+    actor_dims.push(ACTION_DIM);
+    let mut actor_acts = vec![Activation::Relu; config.hidden.len()];
+    actor_acts.push(Activation::Tanh);
+    let mut critic_dims = vec![OBS_DIM + ACTION_DIM];
+    critic_dims.extend(&config.hidden);
+    critic_dims.push(1);
+    let mut critic_acts = vec![Activation::Relu; config.hidden.len()];
+    critic_acts.push(Activation::Identity);
+    Ok((Mlp::new(&actor_dims, &actor_acts, rng)?, Mlp::new(&critic_dims, &critic_acts, rng)?))
+}
+
+#[derive(Serialize, Deserialize)]
+struct Checkpoint {
+    algorithm: String,
+    config: DdpgConfig,
+    episode: u32,
+    total_steps: u64,
+    gradient_steps: u64,
+}
+
+struct Nets {
+    actor: Mlp,
+    critic: Mlp,
+    actor_target: Mlp,
+    critic_target: Mlp,
+}
+
+fn save_checkpoint(path: &Path, nets: &Nets, state: &Checkpoint) -> Result<()> {
+    let mut tensors = nets.actor.tensors("actor");
+    tensors.extend(nets.critic.tensors("critic"));
+    tensors.extend(nets.actor_target.tensors("actor_target"));
+    tensors.extend(nets.critic_target.tensors("critic_target"));
+    candle_core::safetensors::save(&tensors, path.with_extension("ckpt.safetensors"))?;
+    super::run::write_json_atomically(&path.with_extension("ckpt.json"), &serde_json::to_value(state)?)
+}
+
+fn load_checkpoint(path: &Path, config: &DdpgConfig, nets: &Nets) -> Result<Checkpoint> {
+    let json = path.with_extension("ckpt.json");
+    let text = std::fs::read_to_string(&json).with_context(|| format!("reading the checkpoint {}", json.display()))?;
+    let state: Checkpoint = serde_json::from_str(&text).with_context(|| format!("{} is not a coach-rl checkpoint", json.display()))?;
+    if state.algorithm != "ddpg" {
+        bail!("{} is a {} checkpoint, not a DDPG one", json.display(), state.algorithm);
+    }
+    if state.config.hidden != config.hidden {
+        bail!("the checkpoint's networks have hidden layers {:?}, this run {:?}", state.config.hidden, config.hidden);
+    }
+    let weights = path.with_extension("ckpt.safetensors");
+    let tensors = candle_core::safetensors::load(&weights, &Device::Cpu)
+        .with_context(|| format!("reading the checkpoint weights {}", weights.display()))?;
+    nets.actor.load(&tensors, "actor")?;
+    nets.critic.load(&tensors, "critic")?;
+    nets.actor_target.load(&tensors, "actor_target")?;
+    nets.critic_target.load(&tensors, "critic_target")?;
+    Ok(state)
+}
+
+/// Trains a DDPG coach; writes the log and checkpoints under `paths`; returns the summary with
+/// the learned actor. Stops early, after a checkpoint, when `stop` is set.
+pub fn train(config: &DdpgConfig, paths: &RunPaths, resume: Option<&Path>, stop: &AtomicBool, bar: &ProgressBar) -> Result<TrainSummary> {
+    ensure!(config.envs >= 1 && config.batch_size >= 1, "envs and batch size must be at least 1");
+    let opponents = Opponents::parse(&config.opponents)?;
+    let mut init_rng = Pcg64Mcg::seed_from_u64(config.seed);
+    let (actor, critic) = networks(config, &mut init_rng)?;
+    let (actor_target, critic_target) = networks(config, &mut init_rng)?;
+    actor_target.copy_from(&actor)?;
+    critic_target.copy_from(&critic)?;
+    let nets = Nets { actor, critic, actor_target, critic_target };
+    let adam = |lr| ParamsAdamW { lr, weight_decay: 0.0, ..ParamsAdamW::default() };
+    let mut actor_opt = AdamW::new(nets.actor.vars(), adam(config.actor_learning_rate))?;
+    let mut critic_opt = AdamW::new(nets.critic.vars(), adam(config.critic_learning_rate))?;
+    let (mut episode, mut total_steps, mut gradient_steps) = (0u32, 0u64, 0u64);
+    if let Some(ckpt) = resume {
+        let state = load_checkpoint(ckpt, config, &nets)?;
+        (episode, total_steps, gradient_steps) = (state.episode, state.total_steps, state.gradient_steps);
+    }
+    let mut replay = Replay::new(config.replay_capacity, OBS_DIM, ACTION_DIM);
+    let mut log = EpisodeLogger::open(&paths.log)?;
+    let started = Instant::now();
+    let (steps_at_start, grads_at_start) = (total_steps, gradient_steps);
+    let mut interrupted = false;
+    let mut update_credit = 0.0f32;
+    bar.set_position(u64::from(episode));
+    while episode < config.episodes {
+        // Each round draws from its own generator, so a resumed run plays the rounds it would have.
+        let mut rng = super::run::round_rng(config.seed, episode);
+        let n = config.envs.min((config.episodes - episode) as usize);
+        let seeds: Vec<u64> = (0..n).map(|_| rng.random()).collect();
+        let specs: Vec<_> = (0..n).map(|_| opponents.draw(&mut rng)).collect();
+        let (mut envs, mut obs) = VecEnv::new(&config.env, &seeds, &specs);
+        let mut noise = vec![OuNoise::new(config.ou_theta); n];
+        let sigma = sigma_at(config, episode);
+        let mut returns = vec![0.0f32; n];
+        let mut counts = vec![[0u32; FORMATION_COUNT]; n];
+        let mut goals = vec![(0u32, 0u32, 0u32); n];
+        let mut done = vec![false; n];
+        let (mut critic_losses, mut actor_losses) = (Vec::new(), Vec::new());
+        while !done.iter().all(|d| *d) {
+            let mut actions = Vec::with_capacity(n);
+            for (o, noise) in obs.iter().zip(noise.iter_mut()) {
+                let mu = nets.actor.forward_one(o)?;
+                let eps = noise.sample(sigma, &mut rng);
+                let a: [f32; ACTION_DIM] = std::array::from_fn(|k| (mu[k] + eps[k]).clamp(-1.0, 1.0));
+                actions.push(a);
+            }
+            let formations: Vec<Formation> = actions.iter().map(|a| Formation::from_ddpg(*a)).collect();
+            let steps = envs.step(&formations);
+            for (i, s) in steps.iter().enumerate() {
+                if done[i] {
+                    continue;
+                }
+                replay.push(&obs[i], &actions[i], s.reward, &s.obs, s.done);
+                returns[i] += s.reward;
+                counts[i][usize::from(formations[i].index())] += 1;
+                goals[i].0 += u32::from(s.info.goals_for);
+                goals[i].1 += u32::from(s.info.goals_against);
+                goals[i].2 += u32::from(s.info.penalties);
+                obs[i] = s.obs;
+                done[i] = s.done;
+                total_steps += 1;
+                update_credit += config.updates_per_step;
+            }
+            while replay.len() >= config.learning_starts && update_credit >= 1.0 {
+                update_credit -= 1.0;
+                let batch = replay.sample(config.batch_size, &mut rng)?;
+                let next_actions = nets.actor_target.forward(&batch.next_obs)?;
+                let next_q = nets.critic_target.forward(&Tensor::cat(&[&batch.next_obs, &next_actions], 1)?)?.squeeze(1)?;
+                let not_done = batch.dones.affine(-1.0, 1.0)?;
+                let y = (&batch.rewards + (next_q * not_done)?.affine(f64::from(config.gamma), 0.0)?)?.detach();
+                let q = nets.critic.forward(&Tensor::cat(&[&batch.obs, &batch.actions], 1)?)?.squeeze(1)?;
+                let critic_loss = (q - y)?.sqr()?.mean_all()?;
+                critic_opt.backward_step(&critic_loss)?;
+                let policy_actions = nets.actor.forward(&batch.obs)?;
+                let actor_loss = nets.critic.forward(&Tensor::cat(&[&batch.obs, &policy_actions], 1)?)?.mean_all()?.neg()?;
+                actor_opt.backward_step(&actor_loss)?;
+                nets.actor_target.soft_update(&nets.actor, config.tau)?;
+                nets.critic_target.soft_update(&nets.critic, config.tau)?;
+                critic_losses.push(critic_loss.to_scalar::<f32>()?);
+                actor_losses.push(actor_loss.to_scalar::<f32>()?);
+                gradient_steps += 1;
+            }
+        }
+        let mean = |v: &[f32]| if v.is_empty() { 0.0 } else { v.iter().sum::<f32>() / v.len() as f32 };
+        for i in 0..n {
+            let entry = EpisodeLog {
+                episode: episode + i as u32,
+                opponent: specs[i].to_string(),
+                seed: seeds[i],
+                episode_return: returns[i],
+                goals_for: goals[i].0,
+                goals_against: goals[i].1,
+                penalties: goals[i].2,
+                loss: mean(&critic_losses),
+                actor_loss: Some(mean(&actor_losses)),
+                exploration: sigma,
+                formation_counts: counts[i],
+                total_steps,
+                gradient_steps,
+                wall_seconds: started.elapsed().as_secs_f64(),
+            };
+            log.write(&entry)?;
+            bar.set_message(format!(
+                "return {:7.1} goals {}–{} penalties {} σ {:.2} critic {:.2} actor {:.2}",
+                entry.episode_return,
+                entry.goals_for,
+                entry.goals_against,
+                entry.penalties,
+                sigma,
+                entry.loss,
+                entry.actor_loss.unwrap_or(0.0)
+            ));
+        }
+        let before = episode;
+        episode += n as u32;
+        bar.set_position(u64::from(episode));
+        let stopping = stop.load(Ordering::SeqCst);
+        let checkpoint_due = config.checkpoint_every > 0 && episode / config.checkpoint_every != before / config.checkpoint_every;
+        if checkpoint_due || stopping || episode >= config.episodes {
+            let state = Checkpoint { algorithm: "ddpg".into(), config: config.clone(), episode, total_steps, gradient_steps };
+            save_checkpoint(&paths.checkpoint, &nets, &state)?;
+        }
+        if stopping {
+            interrupted = true;
+            break;
+        }
+    }
+    let wall = started.elapsed().as_secs_f64();
+    Ok(TrainSummary {
+        episodes: episode,
+        total_steps,
+        gradient_steps,
+        wall_seconds: wall,
+        decisions_per_sec: (total_steps - steps_at_start) as f64 / wall.max(1e-9),
+        gradient_steps_per_sec: (gradient_steps - grads_at_start) as f64 / wall.max(1e-9),
+        interrupted,
+        spec: Some(nets.actor.to_spec(Mapping::Ddpg)?),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ou_noise_is_time_correlated_with_the_stationary_spread() {
+        let mut rng = Pcg64Mcg::seed_from_u64(9);
+        let mut ou = OuNoise::new(0.15);
+        let xs: Vec<f32> = (0..200_000).map(|_| ou.sample(0.3, &mut rng)[0]).collect();
+        let mean = xs.iter().sum::<f32>() / xs.len() as f32;
+        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f32>() / xs.len() as f32;
+        // Stationary variance of x ← (1 − θ)x + σε is σ² / (1 − (1 − θ)²).
+        let expected = 0.09 / (1.0 - 0.85f32 * 0.85);
+        assert!(mean.abs() < 0.05, "mean {mean}");
+        assert!((var - expected).abs() / expected < 0.05, "variance {var}, expected {expected}");
+        let lag1 = xs.windows(2).map(|w| (w[0] - mean) * (w[1] - mean)).sum::<f32>() / (xs.len() - 1) as f32 / var;
+        assert!((lag1 - 0.85).abs() < 0.02, "lag-1 correlation {lag1}, expected 1 − θ");
+        ou.reset();
+        assert_eq!(ou.state, [0.0; ACTION_DIM]);
+    }
+
+    #[test]
+    fn sigma_anneals_linearly_when_asked() {
+        let c = DdpgConfig { episodes: 100, ou_sigma: 0.3, ou_sigma_end: 0.1, ..DdpgConfig::default() };
+        assert!((sigma_at(&c, 0) - 0.3).abs() < 1e-6);
+        assert!((sigma_at(&c, 50) - 0.2).abs() < 1e-6);
+        assert!((sigma_at(&DdpgConfig::default(), 500) - 0.3).abs() < 1e-6, "the paper keeps σ fixed");
+    }
+}

@@ -1,0 +1,354 @@
+//! The coach's training environment: one simulated match seen as a reinforcement-learning task.
+//!
+//! `reset(seed, opponent)` starts a match and returns the first observation; `step(formation)`
+//! imposes the learner's formation for one decision interval (60 frames by default, the paper's
+//! one decision a second), plays those frames and returns the next observation, the reward, whether
+//! the episode is over, and what happened. Observations come from coach-core's [`Coach::observe`],
+//! pushed every frame exactly as `coach run` does, and the reward from coach-core's reward terms:
+//! the ball-potential gradient each frame, plus goals and penalties as the referee called them.
+//! The learner's robots are driven by coach-core's skills for the imposed formation, so what is
+//! learned is what will be deployed. A [`VecEnv`] steps several environments over the cores.
+
+use coach_core::coach::{Coach, CoachConfig};
+use coach_core::formation::{Formation, FORMATION_COUNT};
+use coach_core::observation::Observation;
+use coach_core::policy::FixedPolicy;
+use coach_core::reward::{self, FrameEvents, RewardTerms, RewardWeights};
+use coach_core::skills::TeamSkills;
+use coach_core::world::TeamColor;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::sim::game::{Match, MatchConfig};
+use crate::sim::referee::RefereeConfig;
+use crate::team::{FixedFormation, TeamSpec};
+
+/// How long an episode lasts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EpisodeLength {
+    /// The first half of a match.
+    Half,
+    /// A whole match, both halves.
+    Match,
+}
+
+/// How the environment plays.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EnvConfig {
+    /// Length of each half, seconds (VSSS: 300).
+    pub half_secs: f32,
+    /// Whether an episode is a half or a whole match.
+    pub episode: EpisodeLength,
+    /// Frames between two decisions (the paper: 60, one a second).
+    pub decision_frames: u32,
+    /// Weights of the reward terms (defaults: the paper's).
+    pub reward: RewardWeights,
+    /// Standard deviation of the simulated vision noise on positions, metres.
+    pub vision_position_sd: f32,
+}
+
+impl Default for EnvConfig {
+    fn default() -> Self {
+        EnvConfig {
+            half_secs: 300.0,
+            episode: EpisodeLength::Half,
+            decision_frames: 60,
+            reward: RewardWeights::default(),
+            vision_position_sd: MatchConfig::default().vision_position_sd,
+        }
+    }
+}
+
+/// What happened during one step, for logs and statistics.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct StepInfo {
+    /// Goals the learner scored this step.
+    pub goals_for: u16,
+    /// Goals the learner conceded this step.
+    pub goals_against: u16,
+    /// Penalties called against the learner this step.
+    pub penalties: u16,
+    /// The reward, term by term.
+    pub terms: RewardTerms,
+    /// Frames played.
+    pub frames: u32,
+}
+
+/// The result of one step.
+#[derive(Clone, Debug)]
+pub struct Step {
+    /// The observation after the step.
+    pub obs: Observation,
+    /// The reward earned during the step.
+    pub reward: f32,
+    /// Whether the episode is over.
+    pub done: bool,
+    /// What happened.
+    pub info: StepInfo,
+}
+
+/// One training environment: the learner against one opponent, in one match at a time.
+pub struct CoachEnv {
+    config: EnvConfig,
+    learner: TeamColor,
+    game: Match,
+    coach: Coach<FixedPolicy>,
+    obs: Observation,
+}
+
+fn learner_color(seed: u64) -> TeamColor {
+    if seed % 2 == 0 { TeamColor::Yellow } else { TeamColor::Blue }
+}
+
+impl CoachEnv {
+    /// A fresh environment: `reset` has already been called with `seed` and `opponent`.
+    pub fn new(config: EnvConfig, seed: u64, opponent: &TeamSpec) -> (CoachEnv, Observation) {
+        let learner = learner_color(seed);
+        let (game, coach, obs) = Self::start(&config, seed, opponent, learner);
+        let env = CoachEnv { config, learner, game, coach, obs };
+        let first = env.obs;
+        (env, first)
+    }
+
+    fn start(config: &EnvConfig, seed: u64, opponent: &TeamSpec, learner: TeamColor) -> (Match, Coach<FixedPolicy>, Observation) {
+        let match_config = MatchConfig {
+            seed,
+            referee: RefereeConfig { half_secs: config.half_secs, ..RefereeConfig::default() },
+            vision_position_sd: config.vision_position_sd,
+            ..MatchConfig::default()
+        };
+        let learner_team = Box::new(FixedFormation::new(Formation::BALANCED));
+        let (yellow, blue) = match learner {
+            TeamColor::Yellow => (learner_team as Box<dyn crate::team::TeamController>, opponent.build()),
+            TeamColor::Blue => (opponent.build(), learner_team as Box<dyn crate::team::TeamController>),
+        };
+        let game = Match::new(match_config, yellow, blue);
+        let coach_config = CoachConfig { decision_interval: config.decision_frames, ..CoachConfig::default() };
+        let mut coach = Coach::new(FixedPolicy(Formation::BALANCED), TeamSkills::default(), coach_config);
+        let world = game.world(learner).unwrap_or_default();
+        let obs = coach.observe(&world, &game.info(learner)).unwrap_or([0.0; coach_core::observation::OBS_DIM]);
+        (game, coach, obs)
+    }
+
+    /// Starts a new episode against `opponent`; the learner plays yellow for even seeds, blue
+    /// for odd ones.
+    pub fn reset(&mut self, seed: u64, opponent: &TeamSpec) -> Observation {
+        self.learner = learner_color(seed);
+        let (game, coach, obs) = Self::start(&self.config, seed, opponent, self.learner);
+        self.game = game;
+        self.coach = coach;
+        self.obs = obs;
+        obs
+    }
+
+    /// The current observation.
+    pub fn observation(&self) -> &Observation {
+        &self.obs
+    }
+
+    /// The match being played.
+    pub fn game(&self) -> &Match {
+        &self.game
+    }
+
+    /// Rearranges the field by hand (scripted situations in tests).
+    pub fn arrange(&mut self, place: impl FnOnce(&mut crate::sim::physics::Physics)) {
+        self.game.arrange(place);
+    }
+
+    /// The learner's colour this episode.
+    pub fn learner(&self) -> TeamColor {
+        self.learner
+    }
+
+    fn over(&self) -> bool {
+        match self.config.episode {
+            EpisodeLength::Half => self.game.referee().half() >= 2 || self.game.finished(),
+            EpisodeLength::Match => self.game.finished(),
+        }
+    }
+
+    /// Plays one decision interval with `formation` imposed on the learner.
+    pub fn step(&mut self, formation: Formation) -> Step {
+        let me = self.learner;
+        self.game.team_mut(me).set_formation(formation);
+        self.coach.set_formation(formation);
+        let mut info = StepInfo::default();
+        let dt = self.game.referee().config().frame_dt;
+        let mut obs = None;
+        for frame in 0..self.config.decision_frames.max(1) {
+            if self.over() {
+                break;
+            }
+            let referee = self.game.referee();
+            let before = (referee.goals(me), referee.goals(me.other()), referee.penalties(me), referee.attack_faults(me));
+            let ball_before = self.game.world(me).map(|w| w.ball.pos);
+            let restart = self.game.step();
+            let referee = self.game.referee();
+            let events = FrameEvents {
+                goals_scored: (referee.goals(me) - before.0) as u8,
+                goals_conceded: (referee.goals(me.other()) - before.1) as u8,
+                penalties_committed: (referee.penalties(me) - before.2) as u8,
+                attack_faults: (referee.attack_faults(me) - before.3) as u8,
+            };
+            let world = self.game.world(me).unwrap_or_default();
+            // A restart teleports the ball: that is no progress of the learner's.
+            let (from, to) = match (restart, ball_before) {
+                (None, Some(b)) => (b, world.ball.pos),
+                _ => (world.ball.pos, world.ball.pos),
+            };
+            let terms = reward::frame_reward(&self.config.reward, from, to, dt, events);
+            info.terms.add(&terms);
+            info.goals_for += u16::from(events.goals_scored);
+            info.goals_against += u16::from(events.goals_conceded);
+            info.penalties += u16::from(events.penalties_committed);
+            info.frames = frame + 1;
+            obs = self.coach.observe(&world, &self.game.info(me)).or(obs);
+        }
+        let done = self.over();
+        if let Some(o) = obs {
+            self.obs = o;
+        }
+        Step { obs: self.obs, reward: info.terms.total(), done, info }
+    }
+}
+
+/// Several environments stepped together over the cores.
+pub struct VecEnv {
+    envs: Vec<CoachEnv>,
+}
+
+impl VecEnv {
+    /// `count` environments, the i-th reset with `seeds[i]` and `opponents[i]`.
+    pub fn new(config: &EnvConfig, seeds: &[u64], opponents: &[TeamSpec]) -> (VecEnv, Vec<Observation>) {
+        let (envs, obs) = seeds.iter().zip(opponents).map(|(s, o)| CoachEnv::new(config.clone(), *s, o)).unzip();
+        (VecEnv { envs }, obs)
+    }
+
+    /// The environments.
+    pub fn envs(&mut self) -> &mut [CoachEnv] {
+        &mut self.envs
+    }
+
+    /// Steps every environment with its own formation, in parallel.
+    pub fn step(&mut self, formations: &[Formation]) -> Vec<Step> {
+        self.envs.par_iter_mut().zip(formations.par_iter()).map(|(env, f)| env.step(*f)).collect()
+    }
+}
+
+/// Counts of each formation chosen, by action index.
+pub type FormationCounts = [u32; FORMATION_COUNT];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use coach_core::field::Vec2;
+    use coach_core::observation::OBS_DIM;
+
+    fn short() -> EnvConfig {
+        EnvConfig { half_secs: 20.0, ..EnvConfig::default() }
+    }
+
+    #[test]
+    fn reset_and_step_follow_the_contract() {
+        let (mut env, obs) = CoachEnv::new(short(), 2, &TeamSpec::Fixed(Formation::BALANCED));
+        assert_eq!(obs.len(), OBS_DIM);
+        assert!(obs.iter().all(|v| v.is_finite()));
+        let mut steps = 0;
+        let mut frames = 0;
+        loop {
+            let s = env.step(Formation::HEAVILY_OFFENSIVE);
+            steps += 1;
+            frames += s.info.frames;
+            assert!(s.reward.is_finite());
+            assert!((s.reward - s.info.terms.total()).abs() < 1e-4);
+            if s.done {
+                break;
+            }
+            assert_eq!(s.info.frames, 60);
+            assert!(steps < 100, "a 20 s half must end");
+        }
+        assert_eq!(steps, 20, "a 20 s half is twenty one-second decisions");
+        assert_eq!(frames, 1200);
+        let again = env.reset(2, &TeamSpec::Fixed(Formation::BALANCED));
+        assert_eq!(again, obs, "the same seed starts the same way");
+    }
+
+    #[test]
+    fn a_seeded_episode_is_deterministic() {
+        let run = || {
+            let (mut env, _) = CoachEnv::new(short(), 5, &TeamSpec::Fixed(Formation::OFFENSIVE));
+            let mut trace = Vec::new();
+            for i in 0..10u8 {
+                let s = env.step(Formation::from_index(i * 2).unwrap());
+                trace.push((s.reward.to_bits(), s.obs.iter().map(|v| v.to_bits()).collect::<Vec<_>>()));
+            }
+            trace
+        };
+        assert_eq!(run(), run());
+    }
+
+    fn balanced_env() -> CoachEnv {
+        CoachEnv::new(short(), 4, &TeamSpec::Fixed(Formation::BALANCED)).0
+    }
+
+    #[test]
+    fn a_goal_scored_is_worth_a_hundred() {
+        let mut env = balanced_env();
+        assert_eq!(env.learner(), TeamColor::Yellow, "yellow defends -x in the first half");
+        env.arrange(|p| p.place_ball(Vec2::new(0.74, 0.0), Vec2::new(1.5, 0.0)));
+        let s = env.step(Formation::HEAVILY_OFFENSIVE);
+        assert_eq!((s.info.goals_for, s.info.goals_against), (1, 0));
+        assert_eq!(s.info.terms.goals, 100.0);
+    }
+
+    #[test]
+    fn a_goal_conceded_costs_a_hundred() {
+        let mut env = balanced_env();
+        env.arrange(|p| p.place_ball(Vec2::new(-0.74, 0.0), Vec2::new(-1.5, 0.0)));
+        let s = env.step(Formation::HEAVILY_OFFENSIVE);
+        assert_eq!(s.info.goals_against, 1);
+        assert_eq!(s.info.terms.goals, -100.0);
+    }
+
+    #[test]
+    fn a_penalty_committed_costs_thirty_five() {
+        let mut env = balanced_env();
+        env.arrange(|p| {
+            p.place_ball(Vec2::new(-0.66, 0.0), Vec2::zeros());
+            p.place_robot(0, Vec2::new(-0.71, 0.12), 0.0);
+            p.place_robot(1, Vec2::new(-0.66, -0.14), 0.0);
+        });
+        let s = env.step("GGD".parse().unwrap());
+        assert!(s.info.penalties >= 1, "{:?}", s.info);
+        assert_eq!(s.info.terms.penalties, -35.0 * f32::from(s.info.penalties));
+    }
+
+    #[test]
+    fn moving_the_ball_toward_the_opponent_goal_is_rewarded() {
+        let mut env = balanced_env();
+        env.arrange(|p| {
+            for i in 0..6 {
+                p.place_robot(i, Vec2::new(-0.5 + 0.2 * i as f32, -0.6), 0.0);
+            }
+            p.place_ball(Vec2::new(-0.2, 0.3), Vec2::new(0.8, 0.0));
+        });
+        let s = env.step("DDD".parse().unwrap());
+        assert!(s.info.terms.potential > 0.0, "{:?}", s.info.terms);
+        assert_eq!(s.info.goals_for + s.info.goals_against, 0);
+    }
+
+    #[test]
+    fn parallel_environments_match_sequential_ones() {
+        let config = short();
+        let opponents = [TeamSpec::Fixed(Formation::BALANCED), TeamSpec::Fixed(Formation::HEAVILY_OFFENSIVE)];
+        let (mut vec_env, _) = VecEnv::new(&config, &[10, 11], &opponents);
+        let par = vec_env.step(&[Formation::BALANCED, Formation::OFFENSIVE]);
+        let (mut a, _) = CoachEnv::new(config.clone(), 10, &opponents[0]);
+        let (mut b, _) = CoachEnv::new(config, 11, &opponents[1]);
+        assert_eq!(par[0].obs, a.step(Formation::BALANCED).obs);
+        assert_eq!(par[1].obs, b.step(Formation::OFFENSIVE).obs);
+        assert_eq!(vec_env.envs()[1].learner(), TeamColor::Blue);
+    }
+}

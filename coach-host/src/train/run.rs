@@ -1,0 +1,158 @@
+//! What both trainers share: the opponents drawn each episode, the per-episode JSONL log, the
+//! Ctrl-C flag, checkpoint files, and the model card written beside an exported model.
+
+use std::fs::{File, OpenOptions};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use anyhow::{Context, Result, bail};
+use coach_core::formation::FORMATION_COUNT;
+use rand::Rng;
+use rand_pcg::Pcg64Mcg;
+use serde::Serialize;
+
+use crate::team::TeamSpec;
+
+/// One line of the training log: one episode.
+#[derive(Clone, Debug, Serialize)]
+pub struct EpisodeLog {
+    /// Episode number, from 0.
+    pub episode: u32,
+    /// The opponent of the episode.
+    pub opponent: String,
+    /// The match seed of the episode.
+    pub seed: u64,
+    /// Sum of the rewards.
+    pub episode_return: f32,
+    /// Goals the learner scored.
+    pub goals_for: u32,
+    /// Goals the learner conceded.
+    pub goals_against: u32,
+    /// Penalties called against the learner.
+    pub penalties: u32,
+    /// Mean loss of the gradient steps since the last log line (critic loss for DDPG).
+    pub loss: f32,
+    /// Mean actor loss since the last log line (DDPG only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub actor_loss: Option<f32>,
+    /// Exploration: ε for DDQN, the noise scale σ for DDPG.
+    pub exploration: f32,
+    /// Decisions taken in the episode, by formation index (0 = AAA … 26 = GGG).
+    pub formation_counts: [u32; FORMATION_COUNT],
+    /// Environment decisions so far, all environments.
+    pub total_steps: u64,
+    /// Gradient steps so far.
+    pub gradient_steps: u64,
+    /// Seconds since the run (or its resumption) started.
+    pub wall_seconds: f64,
+}
+
+/// Appends one JSON object per episode to a log file, flushed after each line.
+pub struct EpisodeLogger {
+    file: BufWriter<File>,
+}
+
+impl EpisodeLogger {
+    /// Opens `path` for appending (a resumed run continues its log).
+    pub fn open(path: &Path) -> Result<EpisodeLogger> {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        }
+        let file = OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(path)
+            .with_context(|| format!("opening the training log {}", path.display()))?;
+        Ok(EpisodeLogger { file: BufWriter::new(file) })
+    }
+
+    /// Writes and flushes one line.
+    pub fn write(&mut self, entry: &EpisodeLog) -> Result<()> {
+        serde_json::to_writer(&mut self.file, entry)?;
+        self.file.write_all(b"\n")?;
+        self.file.flush()?;
+        Ok(())
+    }
+}
+
+/// The opponents a learner meets, one drawn at random each episode.
+#[derive(Clone, Debug)]
+pub struct Opponents(pub Vec<TeamSpec>);
+
+impl Opponents {
+    /// Parses team names (`balanced`, `offensive`, ...).
+    pub fn parse(names: &[String]) -> Result<Opponents> {
+        if names.is_empty() {
+            bail!("training needs at least one opponent");
+        }
+        let specs = names.iter().map(|n| n.parse::<TeamSpec>().map_err(anyhow::Error::from)).collect::<Result<_>>()?;
+        Ok(Opponents(specs))
+    }
+
+    /// One opponent, drawn uniformly.
+    pub fn draw(&self, rng: &mut Pcg64Mcg) -> TeamSpec {
+        self.0[rng.random_range(0..self.0.len())].clone()
+    }
+}
+
+/// The generator of the round of episodes starting at `episode`: match seeds, opponents,
+/// exploration and replay sampling all draw from it.
+pub fn round_rng(seed: u64, episode: u32) -> Pcg64Mcg {
+    use rand::SeedableRng;
+    Pcg64Mcg::seed_from_u64(seed ^ u64::from(episode).wrapping_mul(0x9e37_79b9_7f4a_7c15))
+}
+
+/// The paper's three training opponents.
+pub fn paper_opponents() -> Vec<String> {
+    ["balanced", "offensive", "heavily-offensive"].map(String::from).to_vec()
+}
+
+/// A flag set by Ctrl-C (and SIGTERM): the trainer checks it between episodes, saves a
+/// checkpoint and stops.
+pub fn stop_flag() -> Arc<AtomicBool> {
+    let flag = Arc::new(AtomicBool::new(false));
+    let handler_flag = flag.clone();
+    if let Err(e) = ctrlc::set_handler(move || handler_flag.store(true, Ordering::SeqCst)) {
+        tracing::warn!("Ctrl-C will not save a checkpoint: {e}");
+    }
+    flag
+}
+
+/// The files a training run writes.
+#[derive(Clone, Debug)]
+pub struct RunPaths {
+    /// The exported ONNX model.
+    pub model: PathBuf,
+    /// The model card beside it.
+    pub card: PathBuf,
+    /// The per-episode log.
+    pub log: PathBuf,
+    /// The checkpoint (two files: `.safetensors` and `.json`).
+    pub checkpoint: PathBuf,
+}
+
+impl RunPaths {
+    /// Paths derived from the model path `models/NAME.onnx`: `models/NAME.json` (card),
+    /// `NAME.train.jsonl` and `NAME.ckpt` beside it.
+    pub fn for_model(model: &Path) -> RunPaths {
+        let with = |ext: &str| model.with_extension(ext);
+        RunPaths { model: model.to_path_buf(), card: with("json"), log: with("train.jsonl"), checkpoint: with("ckpt") }
+    }
+}
+
+/// The commit of the working tree, if it is a git checkout.
+pub fn git_commit() -> Option<String> {
+    let out = std::process::Command::new("git").args(["rev-parse", "HEAD"]).output().ok()?;
+    out.status.success().then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+}
+
+/// Writes `value` as pretty JSON to `path`, through a temporary file so a crash never leaves a
+/// half-written file behind.
+pub fn write_json_atomically(path: &Path, value: &serde_json::Value) -> Result<()> {
+    let tmp = path.with_extension("json.tmp");
+    std::fs::write(&tmp, serde_json::to_string_pretty(value)? + "\n").with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
+}
