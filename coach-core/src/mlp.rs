@@ -193,6 +193,7 @@ fn layout(dims: &[u32]) -> Result<Layout, BlobError> {
             return Err(BlobError::BadDim { index, dim });
         }
     }
+    // Overflow needs a usize narrower than 32 bits: the largest network has 8 × 512 × 513 weights.
     let overflow = BlobError::BadLayerCount(layers);
     let mut weight_count: usize = 0;
     for pair in dims.windows(2) {
@@ -247,8 +248,8 @@ pub fn parse_header(blob: &[u8]) -> Result<MlpHeader, BlobError> {
     if blob.len() != layout.blob_len {
         return Err(BlobError::WrongLength { expected: layout.blob_len, got: blob.len() });
     }
-    let (body, crc) = blob.split_at_checked(layout.blob_len - CRC_LEN).ok_or(BlobError::Truncated)?;
-    if u32_at(crc, 0) != Some(CRC32.checksum(body)) {
+    let (body, crc) = blob.split_last_chunk::<CRC_LEN>().ok_or(BlobError::Truncated)?;
+    if u32::from_le_bytes(*crc) != CRC32.checksum(body) {
         return Err(BlobError::Crc);
     }
     let mapping = OutputMapping::from_code(mapping_code).ok_or(BlobError::UnknownMapping(mapping_code))?;
@@ -282,8 +283,8 @@ pub fn copy_weights(blob: &[u8], header: &MlpHeader, out: &mut [f32]) -> Result<
     }
     let count = header.weight_count();
     let out = out.get_mut(..count).ok_or(BlobError::BufferTooSmall { needed: count })?;
-    let bytes = blob.get(header.header_len()..header.blob_len() - CRC_LEN).ok_or(BlobError::Truncated)?;
-    let (words, _) = bytes.as_chunks::<4>();
+    let (body, _) = blob.split_last_chunk::<CRC_LEN>().ok_or(BlobError::Truncated)?;
+    let (words, _) = body.get(header.header_len()..).ok_or(BlobError::Truncated)?.as_chunks::<4>();
     for (w, b) in out.iter_mut().zip(words) {
         *w = f32::from_le_bytes(*b);
     }
@@ -303,7 +304,7 @@ pub fn write_blob(
     let layout = layout(dims)?;
     let layers = activations.len();
     if layers + 1 != dims.len() {
-        return Err(BlobError::WrongActivationCount { expected: dims.len() - 1, got: layers });
+        return Err(BlobError::WrongActivationCount { expected: dims.len().saturating_sub(1), got: layers });
     }
     let outputs = dims.last().map_or(0, |d| *d as usize);
     if outputs != mapping.outputs() {
@@ -356,10 +357,16 @@ fn check_weights(layout: &Layout, weights: &[f32]) -> Result<(), BlobError> {
 }
 
 /// A network ready to run: a checked header and its weights.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy)]
 pub struct Mlp<'a> {
     header: MlpHeader,
     weights: &'a [f32],
+}
+
+impl fmt::Debug for Mlp<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Mlp").field("header", &self.header).field("weights", &self.weights.len()).finish()
+    }
 }
 
 impl<'a> Mlp<'a> {

@@ -255,7 +255,7 @@ mod tests {
         assert_eq!(d.formation, "ADG".parse().unwrap());
         assert_eq!(d.outputs(), &[-1.0, 0.0, 1.0]);
         let mut fixed = FixedPolicy(Formation::BALANCED);
-        let d = (&mut fixed).decide(&[0.0; OBS_DIM]).unwrap();
+        let d = Policy::decide(&mut &mut fixed, &[0.0; OBS_DIM]).unwrap();
         assert_eq!((d.formation, d.outputs()), (Formation::BALANCED, &[][..]));
         let broken = Decision { len: 99, ..d };
         assert_eq!(broken.outputs().len(), MAX_POLICY_OUTPUTS);

@@ -1,6 +1,7 @@
 //! The `coach` command line.
 //!
-//! `coach play` plays matches in the simulator; `coach bench sim` measures how fast; `coach model`
+//! `coach play` plays matches in the simulator; `coach bench sim` measures how fast, `coach bench
+//! tick|infer` the coach tick and inference ([`crate::bench`]); `coach model`
 //! inspects, runs and creates ONNX policy models ([`crate::model::command`]). Bad
 //! arguments (an unknown team, bad formation letters, a zero or negative duration) get a clear
 //! message and exit code 2, never a panic.
@@ -30,6 +31,8 @@ pub struct Cli {
 enum Command {
     /// Play matches in the built-in simulator.
     Play(PlayArgs),
+    /// Evaluate a policy in full matches against opponents, in the paper's table form.
+    Eval(crate::eval::EvalArgs),
     /// Train a coach with reinforcement learning (Double DQN or DDPG) and export it to ONNX.
     Train(crate::train::command::TrainArgs),
     /// Inspect, run and create ONNX policy models.
@@ -46,12 +49,13 @@ enum Command {
 
 #[derive(Debug, clap::Args)]
 struct PlayArgs {
-    /// The yellow team: balanced, offensive, heavily-offensive, ball-coach or formation:XYZ.
-    #[arg(long, default_value = "ball-coach")]
-    yellow: TeamSpec,
-    /// The blue team (same choices).
-    #[arg(long, default_value = "balanced")]
-    blue: TeamSpec,
+    /// The yellow team: balanced, offensive, heavily-offensive, ball-coach, formation:XYZ or
+    /// onnx:PATH [default: the shipped DDPG model, onnx:models/ddpg.onnx; ball-coach without it].
+    #[arg(long)]
+    yellow: Option<TeamSpec>,
+    /// The blue team (same choices) [default: ball-coach; balanced without the shipped model].
+    #[arg(long)]
+    blue: Option<TeamSpec>,
     /// Seed of the first match; match i uses seed + i.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -84,9 +88,14 @@ enum BenchWhat {
         #[arg(long)]
         json: bool,
     },
+    /// The coach tick on recorded match play, no_std MLP and tract paths: latency p50/p99/max,
+    /// heap allocations per tick, and inference alone.
+    Tick(crate::bench::TickArgs),
+    /// Inference alone, no_std MLP against tract, on recorded observations.
+    Infer(crate::bench::InferArgs),
 }
 
-fn positive_seconds(s: &str) -> Result<f32, String> {
+pub(crate) fn positive_seconds(s: &str) -> Result<f32, String> {
     let v: f32 = s.parse().map_err(|_| format!("'{s}' is not a number of seconds"))?;
     if v.is_finite() && v > 0.0 { Ok(v) } else { Err(format!("the duration must be more than 0 seconds, not {s}")) }
 }
@@ -115,7 +124,32 @@ fn describe(r: &MatchResult) -> String {
     )
 }
 
+/// The shipped DDPG model, looked for from the working directory, then from the source tree.
+fn shipped_model() -> Option<std::path::PathBuf> {
+    let candidates =
+        [std::path::PathBuf::from(SHIPPED_MODEL), std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(SHIPPED_MODEL)];
+    candidates.into_iter().find(|p| p.exists())
+}
+
+const SHIPPED_MODEL: &str = "models/ddpg.onnx";
+
+/// The teams `coach play` uses when none are named: the shipped model against the ball-position
+/// coach, or two built-in teams when the model is missing.
+fn default_teams() -> Result<(TeamSpec, TeamSpec)> {
+    match shipped_model() {
+        Some(path) => {
+            let spec: TeamSpec = format!("onnx:{}", path.display()).parse()?;
+            Ok((spec, TeamSpec::BallCoach))
+        }
+        None => Ok((TeamSpec::BallCoach, TeamSpec::Fixed(coach_core::formation::Formation::BALANCED))),
+    }
+}
+
 fn play(args: &PlayArgs) -> Result<()> {
+    let (default_yellow, default_blue) =
+        if args.yellow.is_none() || args.blue.is_none() { default_teams()? } else { (TeamSpec::BallCoach, TeamSpec::BallCoach) };
+    let yellow = args.yellow.clone().unwrap_or(default_yellow);
+    let blue = args.blue.clone().unwrap_or(default_blue);
     let bar = if args.matches > 1 && !args.json {
         let bar = ProgressBar::new(u64::from(args.matches));
         bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} matches, {elapsed} elapsed, eta {eta}")?);
@@ -127,7 +161,7 @@ fn play(args: &PlayArgs) -> Result<()> {
         .into_par_iter()
         .map(|i| {
             let config = match_config(args.seed + u64::from(i), args.half_secs);
-            let r = game::play(config, args.yellow.build(), args.blue.build());
+            let r = game::play(config, yellow.build(), blue.build());
             bar.inc(1);
             r
         })
@@ -156,10 +190,10 @@ fn play(args: &PlayArgs) -> Result<()> {
             out,
             "{} matches: yellow {} {:.2} × {:.2} {} blue; yellow won {}, drew {}, lost {}; penalties per match {:.2}–{:.2}",
             results.len(),
-            args.yellow,
+            yellow,
             gy / n,
             gb / n,
-            args.blue,
+            blue,
             wins,
             results.len() - wins - losses,
             losses,
@@ -207,7 +241,10 @@ pub fn main() -> ExitCode {
         Command::Play(args) => play(args),
         Command::Model { what } => crate::model::command::run(what),
         Command::Train(args) => crate::train::command::run(args),
+        Command::Eval(args) => crate::eval::run(args),
         Command::Bench { what: BenchWhat::Sim { matches, half_secs, json } } => bench_sim(*matches, *half_secs, *json),
+        Command::Bench { what: BenchWhat::Tick(args) } => crate::bench::run_tick(args),
+        Command::Bench { what: BenchWhat::Infer(args) } => crate::bench::run_infer(args),
     };
     match outcome {
         Ok(()) => ExitCode::SUCCESS,

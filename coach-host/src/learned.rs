@@ -37,7 +37,7 @@ impl OwnedMlp {
 
     /// Compiles a network into a blob and opens it.
     pub fn from_spec(spec: &MlpSpec) -> Result<OwnedMlp> {
-        OwnedMlp::from_blob(&to_blob(spec)?)
+        OwnedMlp::from_blob(&spec.to_blob()?)
     }
 
     /// Loads an ONNX model (or a compiled `.mlp` blob, by its extension).
@@ -69,27 +69,6 @@ impl Policy for OwnedMlp {
             Err(_) => Err(PolicyError::NotFinite),
         }
     }
-}
-
-/// Translates a network into coach-core's no_std MLP blob.
-pub fn to_blob(spec: &MlpSpec) -> Result<Vec<u8>> {
-    spec.validate()?;
-    let dims: Vec<u32> = spec.dims().iter().map(|d| *d as u32).collect();
-    let activations: Vec<mlp::Activation> = spec
-        .layers
-        .iter()
-        .map(|l| match l.activation {
-            crate::model::spec::Activation::Identity => mlp::Activation::Identity,
-            crate::model::spec::Activation::Relu => mlp::Activation::Relu,
-            crate::model::spec::Activation::Tanh => mlp::Activation::Tanh,
-        })
-        .collect();
-    let weights: Vec<f32> = spec.layers.iter().flat_map(|l| l.weights.iter().chain(&l.bias).copied()).collect();
-    let len = mlp::blob_len(&dims).context("the network is too large for a blob")?;
-    let mut blob = vec![0u8; len];
-    mlp::write_blob(&mut blob, spec.obs_version, spec.mapping.into(), &dims, &activations, &weights)
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
-    Ok(blob)
 }
 
 /// A team coached by a learned policy through coach-core's coach loop.

@@ -12,7 +12,9 @@ fn a_short_match_prints_its_score() {
     let out = coach(&["play", "--half-secs", "5", "--seed", "1"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(text.contains("ball-coach (yellow)") && text.contains("digest"), "{text}");
+    let shipped = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/ddpg.onnx").exists();
+    let expected = if shipped { "models/ddpg.onnx (yellow)" } else { "ball-coach (yellow)" };
+    assert!(text.contains(expected) && text.contains("digest"), "{text}");
 }
 
 #[test]

@@ -96,8 +96,10 @@ fn mapping_description(mapping: Mapping) -> serde_json::Value {
     }
 }
 
-/// Writes the model card for `spec` trained with `config`.
-pub fn write_card<C: Serialize>(paths: &RunPaths, algorithm: &str, config: &C, seed: u64, summary: &TrainSummary, spec: &MlpSpec, decision_frames: u32) -> Result<()> {
+/// Writes the model card for `spec`, trained as `run` says.
+fn write_card<C: Serialize>(run: &Run<'_, C>, summary: &TrainSummary, spec: &MlpSpec) -> Result<()> {
+    let Run { paths, algorithm, config, seed, decision_frames, .. } = *run;
+    let commit = run.commit.as_deref();
     let card = json!({
         "name": paths.model.file_stem().map(|s| s.to_string_lossy().to_string()),
         "algorithm": algorithm,
@@ -117,7 +119,7 @@ pub fn write_card<C: Serialize>(paths: &RunPaths, algorithm: &str, config: &C, s
             "command": std::env::args().collect::<Vec<_>>().join(" "),
             "config": config,
             "seed": seed,
-            "git_commit": git_commit(),
+            "git_commit": commit,
             "episodes": summary.episodes,
             "decisions": summary.total_steps,
             "gradient_steps": summary.gradient_steps,
@@ -131,14 +133,24 @@ pub fn write_card<C: Serialize>(paths: &RunPaths, algorithm: &str, config: &C, s
     write_json_atomically(&paths.card, &card)
 }
 
-fn finish<C: Serialize>(paths: &RunPaths, algorithm: &str, config: &C, seed: u64, decision_frames: u32, summary: TrainSummary) -> Result<()> {
+struct Run<'a, C> {
+    paths: &'a RunPaths,
+    algorithm: &'a str,
+    config: &'a C,
+    seed: u64,
+    commit: Option<String>,
+    decision_frames: u32,
+}
+
+fn finish<C: Serialize>(run: &Run<'_, C>, summary: TrainSummary) -> Result<()> {
+    let Run { paths, algorithm, .. } = *run;
     let spec = summary.spec.clone().context("the trainer returned no network")?;
     if let Some(dir) = paths.model.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)?;
     }
     let obs_version = OBS_VERSION.to_string();
     onnx::export(&spec, &paths.model, &[("coach.algorithm", algorithm), ("coach.obs_version_note", &obs_version)])?;
-    write_card(paths, algorithm, config, seed, &summary, &spec, decision_frames)?;
+    write_card(run, &summary, &spec)?;
     println!(
         "{algorithm}: {} episodes, {} decisions ({:.0}/s), {} gradient steps ({:.0}/s) in {:.0} s{}",
         summary.episodes,
@@ -158,6 +170,8 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     let paths = RunPaths::for_model(&args.out);
     let stop = stop_flag();
     let started = Instant::now();
+    // The commit the trainer was built from, read before training so later commits do not leak in.
+    let commit = git_commit();
     match args.algorithm {
         Algorithm::Ddqn => {
             let mut config: DdqnConfig = load_config(args.config.as_deref())?;
@@ -168,7 +182,8 @@ pub fn run(args: &TrainArgs) -> Result<()> {
             let bar = progress(config.episodes)?;
             let summary = ddqn::train(&config, &paths, args.resume.as_deref(), &stop, &bar)?;
             bar.finish();
-            finish(&paths, "ddqn", &config, config.seed, config.env.decision_frames, summary)?;
+            let run = Run { paths: &paths, algorithm: "ddqn", config: &config, seed: config.seed, commit, decision_frames: config.env.decision_frames };
+            finish(&run, summary)?;
         }
         Algorithm::Ddpg => {
             let mut config: DdpgConfig = load_config(args.config.as_deref())?;
@@ -179,7 +194,8 @@ pub fn run(args: &TrainArgs) -> Result<()> {
             let bar = progress(config.episodes)?;
             let summary = ddpg::train(&config, &paths, args.resume.as_deref(), &stop, &bar)?;
             bar.finish();
-            finish(&paths, "ddpg", &config, config.seed, config.env.decision_frames, summary)?;
+            let run = Run { paths: &paths, algorithm: "ddpg", config: &config, seed: config.seed, commit, decision_frames: config.env.decision_frames };
+            finish(&run, summary)?;
         }
     }
     tracing::info!("training took {:.0} s", started.elapsed().as_secs_f64());

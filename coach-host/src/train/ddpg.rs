@@ -212,7 +212,7 @@ pub fn train(config: &DdpgConfig, paths: &RunPaths, resume: Option<&Path>, stop:
         (episode, total_steps, gradient_steps) = (state.episode, state.total_steps, state.gradient_steps);
     }
     let mut replay = Replay::new(config.replay_capacity, OBS_DIM, ACTION_DIM);
-    let mut log = EpisodeLogger::open(&paths.log)?;
+    let mut log = EpisodeLogger::open(&paths.log, resume.is_some())?;
     let started = Instant::now();
     let (steps_at_start, grads_at_start) = (total_steps, gradient_steps);
     let mut interrupted = false;

@@ -98,7 +98,7 @@ pub struct CoachEnv {
 }
 
 fn learner_color(seed: u64) -> TeamColor {
-    if seed % 2 == 0 { TeamColor::Yellow } else { TeamColor::Blue }
+    if seed.is_multiple_of(2) { TeamColor::Yellow } else { TeamColor::Blue }
 }
 
 impl CoachEnv {

@@ -55,14 +55,16 @@ pub struct EpisodeLogger {
 }
 
 impl EpisodeLogger {
-    /// Opens `path` for appending (a resumed run continues its log).
-    pub fn open(path: &Path) -> Result<EpisodeLogger> {
+    /// Opens `path`: a resumed run (`append`) continues its log, a new run starts it afresh.
+    pub fn open(path: &Path, append: bool) -> Result<EpisodeLogger> {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         }
         let file = OpenOptions::new()
             .create(true)
-            .append(true)
+            .append(append)
+            .write(true)
+            .truncate(!append)
             .open(path)
             .with_context(|| format!("opening the training log {}", path.display()))?;
         Ok(EpisodeLogger { file: BufWriter::new(file) })

@@ -1,0 +1,229 @@
+//! `coach bench tick` and `coach bench infer`: the coach tick and inference alone, measured on
+//! recorded match play.
+//!
+//! - `coach bench tick [--model PATH] [--frames N] [--json]` records N frames (default 100 000)
+//!   of simulated matches ([`record()`]) and replays them through coach-core's [`Coach::tick`]
+//!   twice: on the no_std path, `Coach<coach_core::mlp::Mlp>` over the compiled blob, and on the
+//!   tract path, `Coach<TractPolicy>`. It reports each path's per-tick latency (p50, p99, max;
+//!   decision ticks, one every 60 frames, included), heap allocations per tick, and inference
+//!   alone per backend (mean of [`INFER_CALLS`] calls on recorded observations). `--json` prints
+//!   one object: `tick_p50_us`, `tick_p99_us`, `tick_max_us` and `allocs_per_tick` for the no_std
+//!   path, `tract_infer_us`, `mlp_infer_us`, then the tract path's `tract_tick_p50_us`,
+//!   `tract_tick_p99_us`, `tract_tick_max_us` and `tract_allocs_per_tick`.
+//! - `coach bench infer [--model PATH] [--json]` prints the inference figures only
+//!   (`{"tract_infer_us", "mlp_infer_us"}`).
+//!
+//! The model is `--model`, else `models/ddpg.onnx` if it exists, else a seeded random
+//! 168-128-128-27 Q-network made in memory ([`model::BenchModel::choose`]); the text report says
+//! which, and with `--json` it goes to standard error. Allocations are counted by the `coach`
+//! binary's [`alloc::CountingAllocator`]; without it they are reported as `null`.
+//!
+//! | module | what it is |
+//! |---|---|
+//! | [`alloc`] | the counting global allocator |
+//! | [`record`](mod@record) | recorded frames and observations of simulated matches |
+//! | [`model`] | one network as a coach-core blob and as a tract model |
+//! | [`measure`] | timing ticks and inference |
+
+pub mod alloc;
+pub mod measure;
+pub mod model;
+pub mod record;
+
+use std::path::PathBuf;
+
+use anyhow::{Result, anyhow};
+use coach_core::coach::{Coach, CoachConfig};
+use coach_core::skills::TeamSkills;
+use serde::Serialize;
+
+use measure::{TickStats, measure_inference, measure_ticks};
+use model::BenchModel;
+use record::{RecordConfig, Recording, record};
+
+/// Calls timed per backend for the inference figures.
+pub const INFER_CALLS: usize = 50_000;
+/// Frames recorded for `coach bench infer`.
+pub const INFER_FRAMES: usize = 24_000;
+/// Most distinct observations the inference figures cycle through.
+pub const INFER_OBSERVATIONS: usize = 4_000;
+
+/// Arguments of `coach bench tick`.
+#[derive(Debug, clap::Args)]
+pub struct TickArgs {
+    /// ONNX model to run [default: models/ddpg.onnx if it exists, else a seeded random
+    /// 168-128-128-27 Q-network].
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Frames of recorded match play to tick over.
+    #[arg(long, default_value_t = 100_000, value_parser = clap::value_parser!(u64).range(1..))]
+    pub frames: u64,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Arguments of `coach bench infer`.
+#[derive(Debug, clap::Args)]
+pub struct InferArgs {
+    /// ONNX model to run [default: models/ddpg.onnx if it exists, else a seeded random
+    /// 168-128-128-27 Q-network].
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Inference alone, mean microseconds a call.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct InferReport {
+    /// [`crate::model::TractPolicy`].
+    pub tract_infer_us: f64,
+    /// coach-core's no_std [`coach_core::mlp::Mlp`].
+    pub mlp_infer_us: f64,
+}
+
+/// Everything `coach bench tick` measures.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TickReport {
+    /// The no_std path, `Coach<Mlp>`.
+    pub mlp: TickStats,
+    /// The tract path, `Coach<TractPolicy>`.
+    pub tract: TickStats,
+    /// Inference alone.
+    pub infer: InferReport,
+}
+
+impl TickReport {
+    /// The `--json` object.
+    pub fn json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "tick_p50_us": self.mlp.p50_us,
+            "tick_p99_us": self.mlp.p99_us,
+            "tick_max_us": self.mlp.max_us,
+            "allocs_per_tick": self.mlp.allocs_per_tick,
+            "tract_infer_us": self.infer.tract_infer_us,
+            "mlp_infer_us": self.infer.mlp_infer_us,
+            "tract_tick_p50_us": self.tract.p50_us,
+            "tract_tick_p99_us": self.tract.p99_us,
+            "tract_tick_max_us": self.tract.max_us,
+            "tract_allocs_per_tick": self.tract.allocs_per_tick,
+        })
+    }
+}
+
+/// Times inference alone on both backends over observations of `recording`.
+pub fn infer(model: &BenchModel, recording: &Recording) -> Result<InferReport> {
+    let every = recording.len().div_ceil(INFER_OBSERVATIONS).max(1);
+    let observations = recording.observations(every);
+    let mut buffer = model.weight_buffer();
+    let mut mlp = model.mlp(&mut buffer)?;
+    let mut tract = model.tract()?;
+    let mlp_infer_us = measure_inference(&mut mlp, &observations, INFER_CALLS)
+        .map_err(|e| anyhow!("the no_std MLP failed on a recorded observation: {e}"))?;
+    let tract_infer_us = measure_inference(&mut tract, &observations, INFER_CALLS)
+        .map_err(|e| anyhow!("tract failed on a recorded observation: {e}"))?;
+    Ok(InferReport { tract_infer_us, mlp_infer_us })
+}
+
+/// Times the tick on both paths over `recording`, then inference alone.
+pub fn tick(model: &BenchModel, recording: &Recording) -> Result<TickReport> {
+    let mut buffer = model.weight_buffer();
+    let mut coach = Coach::new(model.mlp(&mut buffer)?, TeamSkills::default(), CoachConfig::default());
+    let mlp = measure_ticks(&mut coach, recording);
+    let mut coach = Coach::new(model.tract()?, TeamSkills::default(), CoachConfig::default());
+    let tract = measure_ticks(&mut coach, recording);
+    Ok(TickReport { mlp, tract, infer: infer(model, recording)? })
+}
+
+fn allocs_text(allocs: Option<f64>) -> String {
+    allocs.map_or_else(|| "allocations not counted".into(), |a| format!("{a} heap allocations a tick"))
+}
+
+fn tick_line(path: &str, s: &TickStats) -> String {
+    format!(
+        "  {path}: p50 {:.2} µs, p99 {:.2} µs, max {:.1} µs, mean {:.2} µs (slowest decision tick {:.1} µs); {}",
+        s.p50_us,
+        s.p99_us,
+        s.max_us,
+        s.mean_us,
+        s.decision_max_us,
+        allocs_text(s.allocs_per_tick)
+    )
+}
+
+fn infer_line(r: &InferReport) -> String {
+    format!(
+        "  inference alone, mean of {INFER_CALLS} calls on recorded observations: no_std MLP {:.2} µs, tract {:.2} µs",
+        r.mlp_infer_us, r.tract_infer_us
+    )
+}
+
+fn recording_text(r: &Recording) -> String {
+    let seeds = r.tracks().iter().map(|t| t.seed).collect::<std::collections::BTreeSet<_>>().len();
+    format!(
+        "{} frames of {} v {} ({} match{}, both teams' views, {} tracks)",
+        r.len(),
+        record::TEAMS[0],
+        record::TEAMS[1],
+        seeds,
+        if seeds == 1 { "" } else { "es" },
+        r.tracks().len()
+    )
+}
+
+/// `coach bench tick`.
+pub fn run_tick(args: &TickArgs) -> Result<()> {
+    let model = BenchModel::choose(args.model.as_deref())?;
+    let frames = usize::try_from(args.frames)?;
+    let recording = record(&RecordConfig::frames(frames));
+    let report = tick(&model, &recording)?;
+    if args.json {
+        eprintln!("bench tick: model {}; {}", model.description(), recording_text(&recording));
+        println!("{}", report.json());
+        return Ok(());
+    }
+    println!("bench tick: model {}", model.description());
+    println!("  ticking over {}; {} decision ticks", recording_text(&recording), report.mlp.decisions);
+    println!("{}", tick_line("no_std path, Coach<Mlp>        ", &report.mlp));
+    println!("{}", tick_line("tract path,  Coach<TractPolicy>", &report.tract));
+    println!("{}", infer_line(&report.infer));
+    Ok(())
+}
+
+/// `coach bench infer`.
+pub fn run_infer(args: &InferArgs) -> Result<()> {
+    let model = BenchModel::choose(args.model.as_deref())?;
+    let report = infer(&model, &record(&RecordConfig::frames(INFER_FRAMES)))?;
+    if args.json {
+        eprintln!("bench infer: model {}", model.description());
+        println!("{}", serde_json::to_value(report)?);
+    } else {
+        println!("bench infer: model {}", model.description());
+        println!("{}", infer_line(&report));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_json_report_has_the_documented_keys() {
+        let recording = record(&RecordConfig { frames: 300, seed: 0, half_secs: 2.0 });
+        let report = tick(&BenchModel::random(crate::model::spec::Mapping::QValues, 0).unwrap(), &recording).unwrap();
+        let json = report.json();
+        let keys: Vec<&str> = json.as_object().unwrap().keys().map(String::as_str).collect();
+        for key in ["tick_p50_us", "tick_p99_us", "tick_max_us", "allocs_per_tick", "tract_infer_us", "mlp_infer_us"] {
+            assert!(keys.contains(&key), "{key} missing from {json}");
+        }
+        assert!(keys.iter().all(|k| k.starts_with("tick_")
+            || k.starts_with("tract_")
+            || *k == "allocs_per_tick"
+            || *k == "mlp_infer_us"));
+        assert!(json["tick_p99_us"].as_f64().unwrap() > 0.0);
+        assert!(json["allocs_per_tick"].is_null(), "not counted in unit tests");
+    }
+}
