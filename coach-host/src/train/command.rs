@@ -182,7 +182,14 @@ pub fn run(args: &TrainArgs) -> Result<()> {
             let bar = progress(config.episodes)?;
             let summary = ddqn::train(&config, &paths, args.resume.as_deref(), &stop, &bar)?;
             bar.finish();
-            let run = Run { paths: &paths, algorithm: "ddqn", config: &config, seed: config.seed, commit, decision_frames: config.env.decision_frames };
+            let run = Run {
+                paths: &paths,
+                algorithm: "ddqn",
+                config: &config,
+                seed: config.seed,
+                commit,
+                decision_frames: config.env.decision_frames,
+            };
             finish(&run, summary)?;
         }
         Algorithm::Ddpg => {
@@ -194,7 +201,14 @@ pub fn run(args: &TrainArgs) -> Result<()> {
             let bar = progress(config.episodes)?;
             let summary = ddpg::train(&config, &paths, args.resume.as_deref(), &stop, &bar)?;
             bar.finish();
-            let run = Run { paths: &paths, algorithm: "ddpg", config: &config, seed: config.seed, commit, decision_frames: config.env.decision_frames };
+            let run = Run {
+                paths: &paths,
+                algorithm: "ddpg",
+                config: &config,
+                seed: config.seed,
+                commit,
+                decision_frames: config.env.decision_frames,
+            };
             finish(&run, summary)?;
         }
     }

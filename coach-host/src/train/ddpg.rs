@@ -147,7 +147,7 @@ fn networks(config: &DdpgConfig, rng: &mut Pcg64Mcg) -> Result<(Mlp, Mlp)> {
     Ok((Mlp::new(&actor_dims, &actor_acts, rng)?, Mlp::new(&critic_dims, &critic_acts, rng)?))
 }
 
-#[derive(Serialize, Deserialize)]
+#[derive(Debug, Serialize, Deserialize)]
 struct Checkpoint {
     algorithm: String,
     config: DdpgConfig,
@@ -175,7 +175,8 @@ fn save_checkpoint(path: &Path, nets: &Nets, state: &Checkpoint) -> Result<()> {
 fn load_checkpoint(path: &Path, config: &DdpgConfig, nets: &Nets) -> Result<Checkpoint> {
     let json = path.with_extension("ckpt.json");
     let text = std::fs::read_to_string(&json).with_context(|| format!("reading the checkpoint {}", json.display()))?;
-    let state: Checkpoint = serde_json::from_str(&text).with_context(|| format!("{} is not a coach-rl checkpoint", json.display()))?;
+    let state: Checkpoint =
+        serde_json::from_str(&text).with_context(|| format!("{} is not a coach-rl checkpoint", json.display()))?;
     if state.algorithm != "ddpg" {
         bail!("{} is a {} checkpoint, not a DDPG one", json.display(), state.algorithm);
     }
@@ -194,7 +195,13 @@ fn load_checkpoint(path: &Path, config: &DdpgConfig, nets: &Nets) -> Result<Chec
 
 /// Trains a DDPG coach; writes the log and checkpoints under `paths`; returns the summary with
 /// the learned actor. Stops early, after a checkpoint, when `stop` is set.
-pub fn train(config: &DdpgConfig, paths: &RunPaths, resume: Option<&Path>, stop: &AtomicBool, bar: &ProgressBar) -> Result<TrainSummary> {
+pub fn train(
+    config: &DdpgConfig,
+    paths: &RunPaths,
+    resume: Option<&Path>,
+    stop: &AtomicBool,
+    bar: &ProgressBar,
+) -> Result<TrainSummary> {
     ensure!(config.envs >= 1 && config.batch_size >= 1, "envs and batch size must be at least 1");
     let opponents = Opponents::parse(&config.opponents)?;
     let mut init_rng = Pcg64Mcg::seed_from_u64(config.seed);
@@ -261,14 +268,16 @@ pub fn train(config: &DdpgConfig, paths: &RunPaths, resume: Option<&Path>, stop:
                 update_credit -= 1.0;
                 let batch = replay.sample(config.batch_size, &mut rng)?;
                 let next_actions = nets.actor_target.forward(&batch.next_obs)?;
-                let next_q = nets.critic_target.forward(&Tensor::cat(&[&batch.next_obs, &next_actions], 1)?)?.squeeze(1)?;
+                let next_q =
+                    nets.critic_target.forward(&Tensor::cat(&[&batch.next_obs, &next_actions], 1)?)?.squeeze(1)?;
                 let not_done = batch.dones.affine(-1.0, 1.0)?;
                 let y = (&batch.rewards + (next_q * not_done)?.affine(f64::from(config.gamma), 0.0)?)?.detach();
                 let q = nets.critic.forward(&Tensor::cat(&[&batch.obs, &batch.actions], 1)?)?.squeeze(1)?;
                 let critic_loss = (q - y)?.sqr()?.mean_all()?;
                 critic_opt.backward_step(&critic_loss)?;
                 let policy_actions = nets.actor.forward(&batch.obs)?;
-                let actor_loss = nets.critic.forward(&Tensor::cat(&[&batch.obs, &policy_actions], 1)?)?.mean_all()?.neg()?;
+                let actor_loss =
+                    nets.critic.forward(&Tensor::cat(&[&batch.obs, &policy_actions], 1)?)?.mean_all()?.neg()?;
                 actor_opt.backward_step(&actor_loss)?;
                 nets.actor_target.soft_update(&nets.actor, config.tau)?;
                 nets.critic_target.soft_update(&nets.critic, config.tau)?;
@@ -311,9 +320,11 @@ pub fn train(config: &DdpgConfig, paths: &RunPaths, resume: Option<&Path>, stop:
         episode += n as u32;
         bar.set_position(u64::from(episode));
         let stopping = stop.load(Ordering::SeqCst);
-        let checkpoint_due = config.checkpoint_every > 0 && episode / config.checkpoint_every != before / config.checkpoint_every;
+        let checkpoint_due =
+            config.checkpoint_every > 0 && episode / config.checkpoint_every != before / config.checkpoint_every;
         if checkpoint_due || stopping || episode >= config.episodes {
-            let state = Checkpoint { algorithm: "ddpg".into(), config: config.clone(), episode, total_steps, gradient_steps };
+            let state =
+                Checkpoint { algorithm: "ddpg".into(), config: config.clone(), episode, total_steps, gradient_steps };
             save_checkpoint(&paths.checkpoint, &nets, &state)?;
         }
         if stopping {

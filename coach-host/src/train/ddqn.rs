@@ -96,11 +96,18 @@ impl Default for DdqnConfig {
 
 /// ε after `steps` decisions.
 pub fn epsilon(config: &DdqnConfig, steps: u64) -> f32 {
-    config.epsilon_end + (config.epsilon_start - config.epsilon_end) * (-(steps as f32) / config.epsilon_decay_steps).exp()
+    config.epsilon_end
+        + (config.epsilon_start - config.epsilon_end) * (-(steps as f32) / config.epsilon_decay_steps).exp()
 }
 
 /// Double-DQN targets `r + γ (1 − done) Q_target(s', argmax_a Q_online(s', a))` for a batch.
-pub fn double_dqn_targets(online_next: &Tensor, target_next: &Tensor, rewards: &Tensor, dones: &Tensor, gamma: f32) -> Result<Tensor> {
+pub fn double_dqn_targets(
+    online_next: &Tensor,
+    target_next: &Tensor,
+    rewards: &Tensor,
+    dones: &Tensor,
+    gamma: f32,
+) -> Result<Tensor> {
     let best = online_next.argmax_keepdim(1)?;
     let value = target_next.gather(&best, 1)?.squeeze(1)?;
     let not_done = dones.affine(-1.0, 1.0)?;
@@ -116,7 +123,7 @@ pub fn huber(prediction: &Tensor, target: &Tensor, delta: f32) -> Result<Tensor>
     Ok(loss.mean_all()?)
 }
 
-#[derive(Serialize, Deserialize)]
+#[derive(Debug, Serialize, Deserialize)]
 struct Checkpoint {
     algorithm: String,
     config: DdqnConfig,
@@ -166,7 +173,8 @@ fn save_checkpoint(path: &Path, online: &Mlp, target: &Mlp, state: &Checkpoint) 
 fn load_checkpoint(path: &Path, config: &DdqnConfig, online: &Mlp, target: &Mlp) -> Result<Checkpoint> {
     let json = path.with_extension("ckpt.json");
     let text = std::fs::read_to_string(&json).with_context(|| format!("reading the checkpoint {}", json.display()))?;
-    let state: Checkpoint = serde_json::from_str(&text).with_context(|| format!("{} is not a coach-rl checkpoint", json.display()))?;
+    let state: Checkpoint =
+        serde_json::from_str(&text).with_context(|| format!("{} is not a coach-rl checkpoint", json.display()))?;
     if state.algorithm != "ddqn" {
         bail!("{} is a {} checkpoint, not a DDQN one", json.display(), state.algorithm);
     }
@@ -183,14 +191,23 @@ fn load_checkpoint(path: &Path, config: &DdqnConfig, online: &Mlp, target: &Mlp)
 
 /// Trains a DDQN coach; writes the log and checkpoints under `paths`; returns the summary
 /// with the learned network. Stops early, after a checkpoint, when `stop` is set.
-pub fn train(config: &DdqnConfig, paths: &RunPaths, resume: Option<&Path>, stop: &AtomicBool, bar: &ProgressBar) -> Result<TrainSummary> {
+pub fn train(
+    config: &DdqnConfig,
+    paths: &RunPaths,
+    resume: Option<&Path>,
+    stop: &AtomicBool,
+    bar: &ProgressBar,
+) -> Result<TrainSummary> {
     ensure!(config.envs >= 1 && config.batch_size >= 1, "envs and batch size must be at least 1");
     let opponents = Opponents::parse(&config.opponents)?;
     let mut init_rng = Pcg64Mcg::seed_from_u64(config.seed);
     let online = q_network(config, &mut init_rng)?;
     let target = q_network(config, &mut init_rng)?;
     target.copy_from(&online)?;
-    let mut optimizer = AdamW::new(online.vars(), ParamsAdamW { lr: config.learning_rate, weight_decay: 0.0, ..ParamsAdamW::default() })?;
+    let mut optimizer = AdamW::new(
+        online.vars(),
+        ParamsAdamW { lr: config.learning_rate, weight_decay: 0.0, ..ParamsAdamW::default() },
+    )?;
     let (mut episode, mut total_steps, mut gradient_steps) = (0u32, 0u64, 0u64);
     if let Some(ckpt) = resume {
         let state = load_checkpoint(ckpt, config, &online, &target)?;
@@ -221,11 +238,13 @@ pub fn train(config: &DdqnConfig, paths: &RunPaths, resume: Option<&Path>, stop:
                     rng.random_range(0..FORMATION_COUNT as u8)
                 } else {
                     let q = online.forward_one(o)?;
-                    q.iter().enumerate().fold((0, f32::NEG_INFINITY), |b, (i, v)| if *v > b.1 { (i, *v) } else { b }).0 as u8
+                    q.iter().enumerate().fold((0, f32::NEG_INFINITY), |b, (i, v)| if *v > b.1 { (i, *v) } else { b }).0
+                        as u8
                 };
                 actions.push(a);
             }
-            let formations: Vec<Formation> = actions.iter().map(|a| Formation::from_index(*a).unwrap_or(Formation::BALANCED)).collect();
+            let formations: Vec<Formation> =
+                actions.iter().map(|a| Formation::from_index(*a).unwrap_or(Formation::BALANCED)).collect();
             let steps = envs.step(&formations);
             for (i, s) in steps.iter().enumerate() {
                 if done[i] {
@@ -283,19 +302,28 @@ pub fn train(config: &DdqnConfig, paths: &RunPaths, resume: Option<&Path>, stop:
             log.write(&entry)?;
             bar.set_message(format!(
                 "return {:7.1} goals {}–{} penalties {} ε {:.2} loss {:.3}",
-                entry.episode_return, entry.goals_for, entry.goals_against, entry.penalties, entry.exploration, mean_loss
+                entry.episode_return,
+                entry.goals_for,
+                entry.goals_against,
+                entry.penalties,
+                entry.exploration,
+                mean_loss
             ));
         }
         let before = episode;
         episode += n as u32;
         bar.set_position(u64::from(episode));
-        if config.target_update_episodes > 0 && episode / config.target_update_episodes != before / config.target_update_episodes {
+        if config.target_update_episodes > 0
+            && episode / config.target_update_episodes != before / config.target_update_episodes
+        {
             target.copy_from(&online)?;
         }
         let stopping = stop.load(Ordering::SeqCst);
-        let checkpoint_due = config.checkpoint_every > 0 && episode / config.checkpoint_every != before / config.checkpoint_every;
+        let checkpoint_due =
+            config.checkpoint_every > 0 && episode / config.checkpoint_every != before / config.checkpoint_every;
         if checkpoint_due || stopping || episode >= config.episodes {
-            let state = Checkpoint { algorithm: "ddqn".into(), config: config.clone(), episode, total_steps, gradient_steps };
+            let state =
+                Checkpoint { algorithm: "ddqn".into(), config: config.clone(), episode, total_steps, gradient_steps };
             save_checkpoint(&paths.checkpoint, &online, &target, &state)?;
         }
         if stopping {
@@ -327,7 +355,8 @@ mod tests {
         let target_next = Tensor::new(&[[10.0f32, 3.0, 20.0], [4.0, 8.0, 6.0]], dev).unwrap();
         let rewards = Tensor::new(&[1.0f32, -1.0], dev).unwrap();
         let dones = Tensor::new(&[0.0f32, 1.0], dev).unwrap();
-        let y = double_dqn_targets(&online_next, &target_next, &rewards, &dones, 0.5).unwrap().to_vec1::<f32>().unwrap();
+        let y =
+            double_dqn_targets(&online_next, &target_next, &rewards, &dones, 0.5).unwrap().to_vec1::<f32>().unwrap();
         // Row 0: the online net picks action 1, the target net values it 3: 1 + 0.5·3 (not 0.5·20).
         assert_eq!(y, vec![2.5, -1.0]);
     }
@@ -339,6 +368,35 @@ mod tests {
         let t = Tensor::new(&[0.0f32, 0.0], dev).unwrap();
         let l = huber(&p, &t, 1.0).unwrap().to_scalar::<f32>().unwrap();
         assert!((l - (0.125 + 2.5) / 2.0).abs() < 1e-6, "{l}");
+    }
+
+    #[test]
+    fn a_corrupt_or_foreign_checkpoint_is_refused() {
+        let dir = std::env::temp_dir().join(format!("coach-ckpt-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let config = DdqnConfig { hidden: vec![8], ..DdqnConfig::default() };
+        let mut rng = Pcg64Mcg::seed_from_u64(1);
+        let (online, target) = (q_network(&config, &mut rng).unwrap(), q_network(&config, &mut rng).unwrap());
+        let path = dir.join("run.ckpt");
+        let state = Checkpoint {
+            algorithm: "ddqn".into(),
+            config: config.clone(),
+            episode: 4,
+            total_steps: 9,
+            gradient_steps: 2,
+        };
+        save_checkpoint(&path, &online, &target, &state).unwrap();
+        assert_eq!(load_checkpoint(&path, &config, &online, &target).unwrap().episode, 4);
+        let bigger = DdqnConfig { hidden: vec![16], ..config.clone() };
+        let err = load_checkpoint(&path, &bigger, &online, &target).unwrap_err().to_string();
+        assert!(err.contains("hidden layers"), "{err}");
+        std::fs::write(path.with_extension("ckpt.safetensors"), b"not a safetensors file").unwrap();
+        let err = format!("{:#}", load_checkpoint(&path, &config, &online, &target).unwrap_err());
+        assert!(err.contains("checkpoint weights"), "{err}");
+        std::fs::write(path.with_extension("ckpt.json"), b"{").unwrap();
+        let err = format!("{:#}", load_checkpoint(&path, &config, &online, &target).unwrap_err());
+        assert!(err.contains("not a coach-rl checkpoint"), "{err}");
+        std::fs::remove_dir_all(&dir).ok();
     }
 
     #[test]

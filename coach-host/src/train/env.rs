@@ -10,7 +10,7 @@
 //! learned is what will be deployed. A [`VecEnv`] steps several environments over the cores.
 
 use coach_core::coach::{Coach, CoachConfig};
-use coach_core::formation::{Formation, FORMATION_COUNT};
+use coach_core::formation::{FORMATION_COUNT, Formation};
 use coach_core::observation::Observation;
 use coach_core::policy::FixedPolicy;
 use coach_core::reward::{self, FrameEvents, RewardTerms, RewardWeights};
@@ -111,7 +111,12 @@ impl CoachEnv {
         (env, first)
     }
 
-    fn start(config: &EnvConfig, seed: u64, opponent: &TeamSpec, learner: TeamColor) -> (Match, Coach<FixedPolicy>, Observation) {
+    fn start(
+        config: &EnvConfig,
+        seed: u64,
+        opponent: &TeamSpec,
+        learner: TeamColor,
+    ) -> (Match, Coach<FixedPolicy>, Observation) {
         let match_config = MatchConfig {
             seed,
             referee: RefereeConfig { half_secs: config.half_secs, ..RefereeConfig::default() },
@@ -182,7 +187,8 @@ impl CoachEnv {
                 break;
             }
             let referee = self.game.referee();
-            let before = (referee.goals(me), referee.goals(me.other()), referee.penalties(me), referee.attack_faults(me));
+            let before =
+                (referee.goals(me), referee.goals(me.other()), referee.penalties(me), referee.attack_faults(me));
             let ball_before = self.game.world(me).map(|w| w.ball.pos);
             let restart = self.game.step();
             let referee = self.game.referee();

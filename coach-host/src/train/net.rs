@@ -150,8 +150,14 @@ mod tests {
 
     #[test]
     fn the_same_seed_gives_the_same_network() {
-        assert_eq!(net(1).forward_one(&[0.1, 0.2, 0.3, 0.4]).unwrap(), net(1).forward_one(&[0.1, 0.2, 0.3, 0.4]).unwrap());
-        assert_ne!(net(1).forward_one(&[0.1, 0.2, 0.3, 0.4]).unwrap(), net(2).forward_one(&[0.1, 0.2, 0.3, 0.4]).unwrap());
+        assert_eq!(
+            net(1).forward_one(&[0.1, 0.2, 0.3, 0.4]).unwrap(),
+            net(1).forward_one(&[0.1, 0.2, 0.3, 0.4]).unwrap()
+        );
+        assert_ne!(
+            net(1).forward_one(&[0.1, 0.2, 0.3, 0.4]).unwrap(),
+            net(2).forward_one(&[0.1, 0.2, 0.3, 0.4]).unwrap()
+        );
     }
 
     #[test]
@@ -171,6 +177,27 @@ mod tests {
         b.copy_from(&a).unwrap();
         let x = [1.0, 1.0, 1.0, 1.0];
         assert_eq!(a.forward_one(&x).unwrap(), b.forward_one(&x).unwrap());
+    }
+
+    #[test]
+    fn exported_networks_run_in_tract_as_they_do_in_candle() {
+        use coach_core::observation::OBS_DIM;
+        let mut rng = Pcg64Mcg::seed_from_u64(11);
+        let dir = std::env::temp_dir().join(format!("coach-net-export-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for (mapping, out, act) in [(Mapping::QValues, 27, Activation::Identity), (Mapping::Ddpg, 3, Activation::Tanh)]
+        {
+            let net = Mlp::new(&[OBS_DIM, 32, out], &[Activation::Relu, act], &mut rng).unwrap();
+            let path = dir.join(format!("{mapping:?}.onnx"));
+            crate::model::onnx::export(&net.to_spec(mapping).unwrap(), &path, &[]).unwrap();
+            let mut tract = crate::model::tract_policy::TractPolicy::load(&path).unwrap();
+            for k in 0..20 {
+                let x: Vec<f32> = (0..OBS_DIM).map(|i| ((i * 7 + k * 13) % 19) as f32 / 9.5 - 1.0).collect();
+                let (a, b) = (net.forward_one(&x).unwrap(), tract.outputs(&x).unwrap());
+                assert!(a.iter().zip(&b).all(|(p, q)| (p - q).abs() < 1e-5), "{mapping:?}: {a:?} {b:?}");
+            }
+        }
+        std::fs::remove_dir_all(&dir).ok();
     }
 
     #[test]
