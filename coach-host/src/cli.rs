@@ -126,8 +126,10 @@ fn describe(r: &MatchResult) -> String {
 
 /// The shipped DDPG model, looked for from the working directory, then from the source tree.
 fn shipped_model() -> Option<std::path::PathBuf> {
-    let candidates =
-        [std::path::PathBuf::from(SHIPPED_MODEL), std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(SHIPPED_MODEL)];
+    let candidates = [
+        std::path::PathBuf::from(SHIPPED_MODEL),
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(SHIPPED_MODEL),
+    ];
     candidates.into_iter().find(|p| p.exists())
 }
 
@@ -146,8 +148,11 @@ fn default_teams() -> Result<(TeamSpec, TeamSpec)> {
 }
 
 fn play(args: &PlayArgs) -> Result<()> {
-    let (default_yellow, default_blue) =
-        if args.yellow.is_none() || args.blue.is_none() { default_teams()? } else { (TeamSpec::BallCoach, TeamSpec::BallCoach) };
+    let (default_yellow, default_blue) = if args.yellow.is_none() || args.blue.is_none() {
+        default_teams()?
+    } else {
+        (TeamSpec::BallCoach, TeamSpec::BallCoach)
+    };
     let yellow = args.yellow.clone().unwrap_or(default_yellow);
     let blue = args.blue.clone().unwrap_or(default_blue);
     let bar = if args.matches > 1 && !args.json {

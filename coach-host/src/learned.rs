@@ -44,7 +44,8 @@ impl OwnedMlp {
     pub fn load(path: &Path) -> Result<OwnedMlp> {
         if path.extension().is_some_and(|e| e == "mlp") {
             let blob = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
-            return OwnedMlp::from_blob(&blob).with_context(|| format!("{} is not a usable compiled model", path.display()));
+            return OwnedMlp::from_blob(&blob)
+                .with_context(|| format!("{} is not a usable compiled model", path.display()));
         }
         let spec = onnx::read_spec(path)?;
         OwnedMlp::from_spec(&spec).with_context(|| format!("compiling {}", path.display()))
