@@ -195,7 +195,9 @@ fn random(dims: Option<&[usize]>, mapping: Mapping, seed: u64, output: &Path) ->
 
 /// Observations `compile` checks the blob on.
 const COMPILE_PROBES: u64 = 32;
-/// Largest difference allowed between the blob's and the ONNX network's outputs.
+/// Largest difference allowed between the blob's and the ONNX network's outputs, relative to
+/// max(1, |output|): Q-values run into the hundreds, where f32 summation order alone moves the
+/// fourth decimal.
 const COMPILE_TOLERANCE: f32 = 1e-4;
 
 fn compile(path: &Path, output: &Path) -> Result<()> {
@@ -209,18 +211,19 @@ fn compile(path: &Path, output: &Path) -> Result<()> {
     for _ in 0..COMPILE_PROBES {
         let obs: Vec<f32> = (0..OBS_DIM).map(|_| rng.random_range(-FEATURE_LIMIT..=FEATURE_LIMIT)).collect();
         mlp.forward(&obs, &mut got).map_err(|e| anyhow!("{}: the compiled blob does not run: {e}", path.display()))?;
-        let diff = spec.forward(&obs).iter().zip(&got).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
+        let diff =
+            spec.forward(&obs).iter().zip(&got).map(|(a, b)| (a - b).abs() / a.abs().max(1.0)).fold(0.0, f32::max);
         worst = if diff.is_nan() { f32::INFINITY } else { worst.max(diff) };
     }
     if worst > COMPILE_TOLERANCE {
         bail!(
-            "{}: the compiled blob's outputs differ from the ONNX network's by {worst} (limit {COMPILE_TOLERANCE})",
+            "{}: the compiled blob's outputs differ from the ONNX network's by {worst} relative (limit {COMPILE_TOLERANCE})",
             path.display()
         );
     }
     std::fs::write(output, &blob).with_context(|| format!("cannot write {}", output.display()))?;
     println!(
-        "wrote {}: {} bytes, {} network {:?}, outputs within {worst:.1e} of the ONNX network on {COMPILE_PROBES} observations",
+        "wrote {}: {} bytes, {} network {:?}, outputs within {worst:.1e} (relative) of the ONNX network on {COMPILE_PROBES} observations",
         output.display(),
         blob.len(),
         spec.mapping,
