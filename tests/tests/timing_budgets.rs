@@ -106,6 +106,7 @@ fn the_no_std_tick_is_fast_and_allocates_nothing() {
 
 #[test]
 fn the_tract_tick_is_fast_and_its_allocations_are_seen() {
+    assert!(alloc::installed(), "the counting allocator must be this binary's global allocator");
     let recording = recording();
     let model = BenchModel::random(Mapping::Ddpg, 4).unwrap();
     let mut coach = Coach::new(model.tract().unwrap(), TeamSkills::default(), CoachConfig::default());

@@ -10,14 +10,16 @@
 //! ```
 //!
 //! The `coach` binary does. Without it installed the counts stay at 0, which [`installed`] tells
-//! apart from a path that truly allocates nothing. Counting costs one relaxed atomic add and one
-//! thread-local add per allocation.
+//! apart from a path that truly allocates nothing. Counting starts with the first call to
+//! [`installed`]; until then an allocation costs one relaxed load more than [`System`]'s (counting
+//! on every allocation slowed whole simulated matches by a third).
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 static PROCESS_ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+static COUNTING: AtomicBool = AtomicBool::new(false);
 
 thread_local! {
     // Const-initialised and without a destructor, so touching it never allocates or registers
@@ -30,6 +32,9 @@ thread_local! {
 pub struct CountingAllocator;
 
 fn count() {
+    if !COUNTING.load(Ordering::Relaxed) {
+        return;
+    }
     PROCESS_ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
     // During thread teardown the slot may be gone; such allocations count for the process only.
     let _ = THREAD_ALLOCATIONS.try_with(|n| n.set(n.get().wrapping_add(1)));
@@ -73,9 +78,10 @@ pub fn thread_allocations() -> u64 {
     THREAD_ALLOCATIONS.try_with(Cell::get).unwrap_or(0)
 }
 
-/// Whether [`CountingAllocator`] is this process's global allocator: whether an allocation shows
-/// in the counts.
+/// Starts counting, and says whether [`CountingAllocator`] is this process's global allocator:
+/// whether an allocation shows in the counts.
 pub fn installed() -> bool {
+    COUNTING.store(true, Ordering::Relaxed);
     let before = thread_allocations();
     drop(std::hint::black_box(Box::new(std::hint::black_box(0u64))));
     thread_allocations() != before
