@@ -43,11 +43,11 @@ const GRAVITY: f32 = 9.81;
 /// which costs a third more time for nothing: robots would leave it at almost every step.
 const TOLERANCE_SCALE: f32 = 0.1;
 
-/// How far ahead (m) contacts are predicted along the ball's and the robots' motion. Without it,
-/// a body moving less than half its size per step (so not swept by CCD) could sink a few
-/// millimetres into a wall before its contact is found. Enough for 6 m/s balls at 60 Hz steps.
-const BALL_SOFT_CCD: f32 = 0.1;
-/// See [`BALL_SOFT_CCD`]; robots close at 2.4 m/s at most.
+/// How far ahead (m) contacts are predicted along a robot's motion. Without it, a robot moving
+/// less than half its size per step (so not swept by CCD) could sink a few millimetres into a
+/// wall before its contact is found; robots close at 2.4 m/s at most. The ball has none: it is
+/// swept by CCD, and a predicted (speculative) contact at one step a frame stops it dead against
+/// a robot instead of letting it bounce.
 const ROBOT_SOFT_CCD: f32 = 0.05;
 
 /// Thickness of the wall colliders, m: more than the real walls', which changes nothing inside
@@ -63,12 +63,13 @@ const MAX_FRAME_DT: f32 = 0.1;
 pub struct PhysicsConfig {
     /// The robots' wheels, motors and mass.
     pub robot: RobotModel,
-    /// Physics steps per frame (0 counts as 1), about 3.5 µs each. 2 at 60 frames/s (120 Hz)
-    /// keeps a kick within about 1 cm of a 16-step reference after 0.5 s and robots squeezed in a
-    /// pile within 3 mm of each other; 1 lets such piles sink 15 mm into each other.
+    /// Physics steps per frame (0 counts as 1), about 3.5 µs each; the wheel forces are refreshed
+    /// at each. One step a frame with two solver iterations (rapier's internal substeps) keeps
+    /// robots squeezed in a pile within 4 mm of each other and costs a third less than two steps
+    /// of one iteration.
     pub substeps: u32,
-    /// Rapier solver iterations per step (0 counts as 1). Each adds far less than a substep, but
-    /// our substeps, which also refresh the wheel forces, already refine the contacts.
+    /// Rapier solver iterations per step (0 counts as 1): its internal substeps, which re-solve
+    /// the contacts without running collision detection again.
     pub solver_iterations: usize,
     /// Mass of the ball, kg (a golf ball: 0.046).
     pub ball_mass: f32,
@@ -112,8 +113,8 @@ impl Default for PhysicsConfig {
     fn default() -> Self {
         PhysicsConfig {
             robot: RobotModel::FIRASIM,
-            substeps: 2,
-            solver_iterations: 1,
+            substeps: 1,
+            solver_iterations: 2,
             ball_mass: 0.046,
             ball_restitution: 0.5,
             ball_friction: 0.1,
@@ -170,7 +171,6 @@ impl Physics {
         build_walls(&mut world, &config);
         let ball_body = RigidBodyBuilder::dynamic()
             .ccd_enabled(true)
-            .soft_ccd_prediction(BALL_SOFT_CCD)
             .can_sleep(false)
             .linear_damping(finite_or(config.ball_linear_damping, 0.0).max(0.0))
             .angular_damping(finite_or(config.ball_angular_damping, 0.0).max(0.0));
