@@ -31,8 +31,16 @@ pub struct Cli {
 enum Command {
     /// Play matches in the built-in simulator.
     Play(PlayArgs),
+    /// Watch a match in the browser, or export it as one HTML file.
+    View(crate::view::ViewArgs),
+    /// Read a match recording, or check that it replays identically (`--check`).
+    Replay(ReplayCli),
     /// Evaluate a policy in full matches against opponents, in the paper's table form.
     Eval(crate::eval::EvalArgs),
+    /// Play a real match: FIRASim vision and VSSReferee calls in, wheel commands out.
+    Run(crate::run::RunArgs),
+    /// Serve our simulator over the FIRASim and VSSReferee protocols on loopback.
+    SimServer(crate::net::sim_server::SimServerArgs),
     /// Train a coach with reinforcement learning (Double DQN or DDPG) and export it to ONNX.
     Train(crate::train::command::TrainArgs),
     /// Inspect, run and create ONNX policy models.
@@ -45,6 +53,17 @@ enum Command {
         #[command(subcommand)]
         what: BenchWhat,
     },
+}
+
+/// `coach replay`: the recording module's arguments, and `--radio` for a replay through the link.
+#[derive(Debug, clap::Args)]
+struct ReplayCli {
+    #[command(flatten)]
+    recording: crate::recording::command::ReplayArgs,
+    /// Replay in real time through the serial radio link (serial:PATH[@BAUD], e.g. to
+    /// `firmware-sim --pty PATH`) and report acknowledgements, losses and round-trip times.
+    #[arg(long, conflicts_with = "check")]
+    radio: Option<crate::radio::RadioAddress>,
 }
 
 #[derive(Debug, clap::Args)]
@@ -71,6 +90,11 @@ struct PlayArgs {
     /// List every referee call of each match.
     #[arg(long)]
     events: bool,
+    /// Record the match to FILE (with several matches, match of seed S goes to FILE-S.EXT).
+    #[arg(long, value_name = "FILE")]
+    record: Option<std::path::PathBuf>,
+    #[command(flatten)]
+    view: crate::view::LiveArgs,
 }
 
 #[derive(Debug, Subcommand)]
@@ -93,6 +117,11 @@ enum BenchWhat {
     Tick(crate::bench::TickArgs),
     /// Inference alone, no_std MLP against tract, on recorded observations.
     Infer(crate::bench::InferArgs),
+    /// The serial radio link through firmware-sim on a pseudo-terminal: command handed → applied
+    /// latency at 60 Hz, wire time at the baud rate, frames lost.
+    Radio(crate::radio::bench::BenchRadioArgs),
+    /// `coach run`'s loop over loopback: vision datagram in → command datagram out.
+    Run(crate::run::bench::RunBenchArgs),
 }
 
 pub(crate) fn positive_seconds(s: &str) -> Result<f32, String> {
@@ -107,7 +136,7 @@ fn match_config(seed: u64, half_secs: f32) -> MatchConfig {
 fn describe(r: &MatchResult) -> String {
     let rtf = r.sim_seconds / r.wall_seconds.max(1e-9);
     format!(
-        "seed {}: {} (yellow) {} × {} {} (blue) | penalties {}–{} | free balls {} | {} frames, {:.0} s simulated in {:.2} s ({:.0}× real time) | digest {}",
+        "seed {}: {} (yellow) {} × {} {} (blue) | penalties {}–{} | free balls {} (longest stall {:.1} s) | {} frames, {:.0} s simulated in {:.2} s ({:.0}× real time) | digest {}",
         r.seed,
         r.yellow,
         r.goals_yellow,
@@ -116,6 +145,7 @@ fn describe(r: &MatchResult) -> String {
         r.penalties_yellow,
         r.penalties_blue,
         r.free_balls,
+        r.longest_stall_secs,
         r.frames,
         r.sim_seconds,
         r.wall_seconds,
@@ -162,15 +192,26 @@ fn play(args: &PlayArgs) -> Result<()> {
     } else {
         ProgressBar::hidden()
     };
-    let results: Vec<MatchResult> = (0..args.matches)
-        .into_par_iter()
-        .map(|i| {
-            let config = match_config(args.seed + u64::from(i), args.half_secs);
-            let r = game::play(config, yellow.build(), blue.build());
-            bar.inc(1);
-            r
-        })
-        .collect();
+    let mut viewer = None;
+    let results: Vec<MatchResult> = if args.view.view {
+        let live =
+            crate::view::play_live(match_config(args.seed, args.half_secs), yellow.build(), blue.build(), &args.view)?;
+        viewer = Some(live.server);
+        vec![live.result]
+    } else {
+        (0..args.matches)
+            .into_par_iter()
+            .map(|i| -> Result<MatchResult> {
+                let config = match_config(args.seed + u64::from(i), args.half_secs);
+                let r = match &args.record {
+                    Some(path) => crate::recording::command::record_match(path, args.matches, config, &yellow, &blue)?,
+                    None => game::play(config, yellow.build(), blue.build()),
+                };
+                bar.inc(1);
+                Ok(r)
+            })
+            .collect::<Result<_>>()?
+    };
     bar.finish_and_clear();
     let mut out = std::io::stdout().lock();
     for r in &results {
@@ -193,7 +234,7 @@ fn play(args: &PlayArgs) -> Result<()> {
         let losses = results.iter().filter(|r| r.goals_yellow < r.goals_blue).count();
         writeln!(
             out,
-            "{} matches: yellow {} {:.2} × {:.2} {} blue; yellow won {}, drew {}, lost {}; penalties per match {:.2}–{:.2}",
+            "{} matches: yellow {} {:.2} × {:.2} {} blue; yellow won {}, drew {}, lost {}; penalties per match {:.2}–{:.2}; free balls per match {:.2}, longest stall {:.2} s",
             results.len(),
             yellow,
             gy / n,
@@ -204,7 +245,13 @@ fn play(args: &PlayArgs) -> Result<()> {
             losses,
             sum(|r| r.penalties_yellow) / n,
             sum(|r| r.penalties_blue) / n,
+            sum(|r| r.free_balls) / n,
+            results.iter().map(|r| r.longest_stall_secs).fold(0.0, f32::max),
         )?;
+    }
+    if let Some(viewer) = viewer {
+        drop(out);
+        viewer.wait();
     }
     Ok(())
 }
@@ -244,15 +291,28 @@ pub fn main() -> ExitCode {
     };
     let outcome = match &cli.command {
         Command::Play(args) => play(args),
+        Command::View(args) => crate::view::run(args),
+        Command::Replay(ReplayCli { recording, radio: Some(address) }) => {
+            crate::radio::replay::run(&recording.file, address)
+        }
+        Command::Replay(ReplayCli { recording, radio: None }) => return crate::recording::command::run(recording),
         Command::Model { what } => crate::model::command::run(what),
         Command::Train(args) => crate::train::command::run(args),
         Command::Eval(args) => crate::eval::run(args),
         Command::Bench { what: BenchWhat::Sim { matches, half_secs, json } } => bench_sim(*matches, *half_secs, *json),
         Command::Bench { what: BenchWhat::Tick(args) } => crate::bench::run_tick(args),
         Command::Bench { what: BenchWhat::Infer(args) } => crate::bench::run_infer(args),
+        Command::Bench { what: BenchWhat::Radio(args) } => crate::radio::bench::run(args),
+        Command::Bench { what: BenchWhat::Run(args) } => crate::run::bench::run(args),
+        Command::Run(args) => crate::run::command(args),
+        Command::SimServer(args) => crate::net::sim_server::command(args),
     };
     match outcome {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.downcast_ref::<crate::run::UsageError>().is_some() => {
+            eprintln!("coach: {e:#}");
+            ExitCode::from(2)
+        }
         Err(e) => {
             eprintln!("coach: {e:#}");
             ExitCode::FAILURE

@@ -110,7 +110,7 @@ impl TeamController for LearnedTeam {
     fn control(&mut self, world: &World, info: &MatchInfo) -> TeamOutput {
         self.now_us += self.frame_us;
         let out = self.coach.tick(self.now_us, Ok(world), info);
-        TeamOutput { formation: out.formation, wheels: out.wheels }
+        TeamOutput { formation: out.formation, wheels: out.wheels, decision: out.decision }
     }
 }
 

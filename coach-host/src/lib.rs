@@ -12,6 +12,11 @@
 //! | [`eval`] | `coach eval`: frozen policies against opponents, the paper's tables, `results.md` |
 //! | [`figures`] | learning curves, action distribution and penalties–goals figures (PNG and SVG) |
 //! | [`bench`](mod@bench) | `coach bench tick` and `coach bench infer`: the coach tick and inference on recorded play |
+//! | [`net`] | FIRASim and VSSReferee over UDP: messages, vision, referee calls, commands, `coach sim-server` |
+//! | [`run`] | `coach run`: the deployment loop, vision and referee in, wheel commands out |
+//! | [`recording`] | match recordings: `coach play --record`, `coach replay FILE --check` |
+//! | [`view`] | the browser viewer: `coach view`, `coach view --export`, `coach play --view` |
+//! | [`radio`] | the serial radio link: `serial:PATH@BAUD`, reconnection, link stats, fault injection, `coach bench radio` |
 //! | [`cli`] | the `coach` command line |
 
 pub mod bench;
@@ -20,6 +25,11 @@ pub mod eval;
 pub mod figures;
 pub mod learned;
 pub mod model;
+pub mod net;
+pub mod radio;
+pub mod recording;
+pub mod run;
 pub mod sim;
 pub mod team;
 pub mod train;
+pub mod view;

@@ -25,6 +25,8 @@ pub struct TeamOutput {
     pub formation: Formation,
     /// The three wheel commands.
     pub wheels: [WheelSpeeds; ROBOTS_PER_TEAM],
+    /// The policy's decision, when a learned policy made one this frame.
+    pub decision: Option<coach_core::policy::Decision>,
 }
 
 /// Decides a team's formation and wheel commands, frame by frame.
@@ -70,7 +72,7 @@ impl TeamController for FixedFormation {
     }
 
     fn control(&mut self, world: &World, _info: &MatchInfo) -> TeamOutput {
-        TeamOutput { formation: self.formation, wheels: self.skills.commands(world, self.formation) }
+        TeamOutput { formation: self.formation, wheels: self.skills.commands(world, self.formation), decision: None }
     }
 
     fn set_formation(&mut self, formation: Formation) -> bool {
@@ -151,7 +153,7 @@ impl TeamController for BallCoach {
 
     fn control(&mut self, world: &World, _info: &MatchInfo) -> TeamOutput {
         self.current = self.choose(world.ball.pos.x);
-        TeamOutput { formation: self.current, wheels: self.skills.commands(world, self.current) }
+        TeamOutput { formation: self.current, wheels: self.skills.commands(world, self.current), decision: None }
     }
 }
 

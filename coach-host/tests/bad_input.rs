@@ -11,7 +11,6 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-use std::sync::OnceLock;
 
 use coach_core::coach::{Coach, CoachConfig, StopReason};
 use coach_core::formation::Formation;
@@ -34,30 +33,8 @@ fn dir(test: &str) -> PathBuf {
     dir
 }
 
-/// The `coach` binary of this build, built on first use (a test of another package cannot ask
-/// cargo for it directly).
-fn coach_binary() -> &'static Path {
-    static BIN: OnceLock<PathBuf> = OnceLock::new();
-    BIN.get_or_init(|| {
-        let exe = std::env::current_exe().unwrap();
-        // <target>/<profile>/deps/<this test>
-        let profile_dir = exe.parent().and_then(Path::parent).unwrap().to_path_buf();
-        let target = profile_dir.parent().unwrap();
-        let manifest = Path::new(env!("CARGO_MANIFEST_DIR")).join("../Cargo.toml");
-        let mut build = Command::new(option_env!("CARGO").unwrap_or("cargo"));
-        build.args(["build", "--quiet", "-p", "coach-host", "--bin", "coach", "--manifest-path"]);
-        build.arg(&manifest).arg("--target-dir").arg(target);
-        if profile_dir.ends_with("release") {
-            build.arg("--release");
-        }
-        let out = build.output().expect("run cargo");
-        assert!(out.status.success(), "building coach failed: {}", String::from_utf8_lossy(&out.stderr));
-        profile_dir.join(format!("coach{}", std::env::consts::EXE_SUFFIX))
-    })
-}
-
 fn coach(args: &[&str]) -> Output {
-    Command::new(coach_binary()).args(args).output().expect("run coach")
+    Command::new(env!("CARGO_BIN_EXE_coach")).args(args).output().expect("run coach")
 }
 
 /// Standard error of a run that must exit with `code` and not panic.

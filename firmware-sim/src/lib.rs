@@ -9,6 +9,9 @@
 //! any input bytes or any sequence of calls, and no hidden state: time is an argument, never
 //! read, so a simulated clock drives it exactly as a hardware timer would.
 //!
+//! The `harness` feature (std) adds the `harness` module: the station behind a pseudo-terminal, with a clock
+//! and event listeners, and the `firmware-sim --pty PATH` binary. Without it the crate is no_std.
+//!
 //! ```
 //! use coach_core::robot::WheelSpeeds;
 //! use coach_core::wire::{self, CommandFrame, WireMessage};
@@ -26,6 +29,11 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+#[cfg(feature = "harness")]
+extern crate std;
+
+#[cfg(feature = "harness")]
+pub mod harness;
 mod station;
 
 pub use station::{BaseStation, StationConfig, StationStats, WATCHDOG_TIMEOUT_US};

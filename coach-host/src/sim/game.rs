@@ -23,7 +23,7 @@ use serde::Serialize;
 
 use super::physics::{NUM_ROBOTS, Physics, PhysicsConfig};
 use super::referee::{Event, Referee, RefereeConfig, Restart, Snapshot};
-use crate::team::TeamController;
+use crate::team::{TeamController, TeamOutput};
 
 /// How a match is played.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -71,6 +71,8 @@ pub struct MatchResult {
     pub penalties_blue: u16,
     /// Free balls called.
     pub free_balls: u16,
+    /// The longest stretch with the ball stuck in one place before a restart, seconds.
+    pub longest_stall_secs: f32,
     /// Frames simulated.
     pub frames: u64,
     /// Simulated seconds.
@@ -119,6 +121,35 @@ impl Default for Digest {
     fn default() -> Self {
         Digest::new()
     }
+}
+
+/// One team's part of a frame, as [`Match::step_observed`] shows it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TeamFrameView {
+    /// The team.
+    pub color: TeamColor,
+    /// The side it defended this frame.
+    pub side: Side,
+    /// The match situation it was given.
+    pub info: MatchInfo,
+    /// Its controller's answer; when vision was refused, the formation in force and stopped
+    /// wheels.
+    pub output: TeamOutput,
+    /// Whether its controller was asked (false when its vision frame was refused).
+    pub controlled: bool,
+}
+
+/// One frame of a match: what both coaches were given and answered, and what the referee called.
+#[derive(Clone, Copy, Debug)]
+pub struct FrameView<'a> {
+    /// Number of the frame, from 0.
+    pub frame: u64,
+    /// The vision frame (absolute frame) both teams were given.
+    pub raw: &'a RawFrame,
+    /// Yellow, then blue.
+    pub teams: [TeamFrameView; 2],
+    /// The referee's calls after this frame.
+    pub events: &'a [Event],
 }
 
 /// A match in progress.
@@ -282,17 +313,36 @@ impl Match {
 
     /// Plays one frame and returns the restart the referee called, if any.
     pub fn step(&mut self) -> Option<Restart> {
+        self.step_observed(|_| {})
+    }
+
+    /// Plays one frame like [`Match::step`], and shows `observe` what the coaches were given and
+    /// answered, and what the referee called (a recorder).
+    pub fn step_observed(&mut self, observe: impl FnOnce(&FrameView<'_>)) -> Option<Restart> {
         let mut commands = [WheelSpeeds::STOP; NUM_ROBOTS];
-        for color in [TeamColor::Yellow, TeamColor::Blue] {
-            let c = color_index(color);
-            let info = self.info(color);
-            let Some(world) = self.world(color) else {
+        let mut teams = [TeamColor::Yellow, TeamColor::Blue].map(|color| TeamFrameView {
+            color,
+            side: self.referee.side(color),
+            info: self.info(color),
+            output: TeamOutput {
+                formation: self.teams[color_index(color)].formation(),
+                wheels: [WheelSpeeds::STOP; ROBOTS_PER_TEAM],
+                decision: None,
+            },
+            controlled: false,
+        });
+        for view in teams.iter_mut() {
+            let c = color_index(view.color);
+            let Some(world) = self.world(view.color) else {
                 continue;
             };
-            let out = self.teams[c].control(&world, &info);
+            let out = self.teams[c].control(&world, &view.info);
             self.formation_frames[c][usize::from(out.formation.index())] += 1;
             commands[c * ROBOTS_PER_TEAM..(c + 1) * ROBOTS_PER_TEAM].copy_from_slice(&out.wheels);
+            view.output = out;
+            view.controlled = true;
         }
+        let events_before = self.referee.events().len();
         self.physics.step_frame(&commands, self.config.referee.frame_dt);
         self.frames += 1;
         let robots = self.physics.robots();
@@ -311,8 +361,11 @@ impl Match {
                 self.physics.place_robot(slot, pos, heading);
             }
         }
-        self.last_raw = self.vision();
+        let next = self.vision();
+        let seen = std::mem::replace(&mut self.last_raw, next);
         self.fold_digest();
+        let events = self.referee.events().get(events_before..).unwrap_or_default();
+        observe(&FrameView { frame: self.frames - 1, raw: &seen, teams, events });
         restart
     }
 
@@ -346,6 +399,7 @@ impl Match {
             penalties_yellow: r.penalties(TeamColor::Yellow),
             penalties_blue: r.penalties(TeamColor::Blue),
             free_balls: r.free_balls(),
+            longest_stall_secs: r.longest_stall_secs(),
             frames: self.frames,
             sim_seconds: self.frames as f64 * f64::from(self.config.referee.frame_dt),
             wall_seconds: self.started.elapsed().as_secs_f64(),

@@ -126,6 +126,7 @@ pub struct Referee {
     free_balls: u16,
     anchor: Vec2,
     still_for: f32,
+    longest_still: f32,
     finished: bool,
     events: Vec<Event>,
 }
@@ -153,6 +154,7 @@ impl Referee {
             free_balls: 0,
             anchor: Vec2::zeros(),
             still_for: 0.0,
+            longest_still: 0.0,
             finished: false,
             events: Vec::new(),
         };
@@ -210,6 +212,12 @@ impl Referee {
     /// Free balls called.
     pub fn free_balls(&self) -> u16 {
         self.free_balls
+    }
+
+    /// The longest time so far that the ball stayed within [`RefereeConfig::stuck_radius`] of one
+    /// point without a restart, seconds: at most [`RefereeConfig::stuck_secs`] plus one frame.
+    pub fn longest_stall_secs(&self) -> f32 {
+        self.longest_still
     }
 
     /// Whether full time has been called.
@@ -289,6 +297,7 @@ impl Referee {
             return None;
         }
         self.still_for += self.config.frame_dt;
+        self.longest_still = self.longest_still.max(self.still_for);
         if self.still_for < self.config.stuck_secs && !escaped {
             return None;
         }
@@ -429,6 +438,7 @@ mod tests {
         assert_eq!(restart.unwrap().situation, Situation::FreeBall(Quadrant::Three));
         assert!((frames as f32 / 60.0 - 10.0).abs() < 0.1, "after 10 s: {frames}");
         assert_eq!(r.free_balls(), 1);
+        assert!((r.longest_stall_secs() - 10.0).abs() < 0.05, "stalled {} s", r.longest_stall_secs());
     }
 
     #[test]

@@ -1,0 +1,121 @@
+//! `coach replay FILE [--check]`: describe a recording, or check that it replays identically.
+//!
+//! Exit codes: 0 when the recording replays identically (or, without `--check`, was read);
+//! 1 when a replayed decision, wheel command or radio byte differs (the first difference is
+//! named); 2 when the recording cannot be read or the teams cannot be rebuilt as recorded (a
+//! missing or changed model file, another observation or wire version).
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use super::check::{CheckOutcome, CheckSummary, check_file};
+use super::format::Header;
+use super::reader::{Recording, Tail};
+
+/// Arguments of `coach replay`.
+#[derive(Debug, clap::Args)]
+pub struct ReplayArgs {
+    /// The recording (written by `coach play --record FILE` or `coach run --record FILE`).
+    pub file: PathBuf,
+    /// Feed the recorded frames through fresh controllers and compare every decision, wheel
+    /// command and radio byte with the recording.
+    #[arg(long)]
+    pub check: bool,
+}
+
+fn describe_tail(tail: Option<Tail>) -> String {
+    match tail {
+        Some(t) => format!("; {} trailing bytes ignored ({} at byte {})", t.ignored_bytes, t.reason, t.offset),
+        None => String::new(),
+    }
+}
+
+fn describe_header(h: &Header) -> String {
+    let teams: Vec<String> = h.teams.iter().map(|t| format!("{:?} {}", t.color, t.spec)).collect();
+    let seed = h.sim.as_ref().map(|s| format!(", seed {}", s.seed)).unwrap_or_default();
+    format!("{} ({:?} clock{seed}): {}", h.source, h.clock, teams.join(" v "))
+}
+
+fn summary_line(path: &Path, s: &CheckSummary) -> String {
+    format!(
+        "replay check of {}: identical: {} frames, {} team answers, {} decisions, {} wheel commands, {} radio bytes{}{}",
+        path.display(),
+        s.frames,
+        s.answers,
+        s.decisions,
+        s.wheel_commands,
+        s.radio_bytes,
+        describe_live(s),
+        describe_tail(s.tail)
+    )
+}
+
+fn describe_live(s: &CheckSummary) -> String {
+    if s.held_frames + s.stops_between_frames + s.resets + s.unchecked_placements == 0 {
+        return String::new();
+    }
+    format!(
+        "; live run: {} frames held by the referee (stops sent, the coach's own commands compared), {} stops between frames, {} coach resets, {} placements recorded but not checked",
+        s.held_frames, s.stops_between_frames, s.resets, s.unchecked_placements
+    )
+}
+
+fn describe(path: &Path) -> anyhow::Result<String> {
+    let recording = Recording::open(path)?;
+    let header = describe_header(recording.header());
+    let (_, frames, tail) = recording.read_all()?;
+    let seconds = frames.last().map_or(0.0, |f| f.time_us as f64 / 1e6);
+    Ok(format!("{}: {header}; {} frames, {seconds:.2} s{}", path.display(), frames.len(), describe_tail(tail)))
+}
+
+/// Runs `coach replay`; the exit code follows the outcome (see the module doc).
+pub fn run(args: &ReplayArgs) -> ExitCode {
+    let mut out = std::io::stdout().lock();
+    if !args.check {
+        return match describe(&args.file) {
+            Ok(text) => {
+                let _ = writeln!(out, "{text}");
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("coach: {}: {e:#}", args.file.display());
+                ExitCode::from(2)
+            }
+        };
+    }
+    match check_file(&args.file) {
+        Ok(CheckOutcome::Identical(summary)) => {
+            let _ = writeln!(out, "{}", summary_line(&args.file, &summary));
+            ExitCode::SUCCESS
+        }
+        Ok(CheckOutcome::Differs(difference, summary)) => {
+            eprintln!(
+                "coach: replay of {} differs after {} identical frames: {difference}",
+                args.file.display(),
+                summary.frames
+            );
+            ExitCode::FAILURE
+        }
+        Err(e) => {
+            eprintln!("coach: {}: {e}", args.file.display());
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// Plays and records one match of `coach play --record PATH` (one of `matches`), telling on
+/// standard error where it went.
+pub fn record_match(
+    path: &Path,
+    matches: u32,
+    config: crate::sim::game::MatchConfig,
+    yellow: &crate::team::TeamSpec,
+    blue: &crate::team::TeamSpec,
+) -> anyhow::Result<crate::sim::game::MatchResult> {
+    let path = super::match_path(path, matches, config.seed);
+    let recorded = super::play_recorded(&path, config, yellow, blue)
+        .map_err(|e| anyhow::anyhow!("recording to {}: {e}", path.display()))?;
+    eprintln!("recorded {} frames ({} bytes) to {}", recorded.frames, recorded.bytes, path.display());
+    Ok(recorded.result)
+}

@@ -1,0 +1,43 @@
+//! Why a recording could not be written or opened.
+//!
+//! A torn or corrupt tail is not an error: readers stop before it and report it as a
+//! [`super::Tail`]. What is an error is a file that is not a recording at all, one of another
+//! format version, one whose header is cut or damaged, and I/O failing.
+
+/// Why a recording could not be written or read.
+#[non_exhaustive]
+#[derive(Debug, thiserror::Error)]
+pub enum RecordingError {
+    /// Reading or writing the file failed.
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+    /// The file does not start with the recording magic bytes.
+    #[error("not a coach recording (the file does not start with \"COACHREC\")")]
+    NotARecording,
+    /// The file is a recording of another format version.
+    #[error("recording format version {found}, but this coach reads only version {supported}")]
+    UnsupportedVersion {
+        /// The version in the file.
+        found: u16,
+        /// The version this build reads.
+        supported: u16,
+    },
+    /// The file ends before its header record is complete.
+    #[error("the recording ends inside its header ({len} bytes in all)")]
+    TruncatedHeader {
+        /// Length of the file.
+        len: u64,
+    },
+    /// The header record's length, checksum or contents are wrong.
+    #[error("the recording's header is corrupt: {0}")]
+    CorruptHeader(&'static str),
+    /// A record could not be encoded.
+    #[error("cannot encode a record: {0}")]
+    Encode(postcard::Error),
+    /// A record is longer than the format allows.
+    #[error("a record of {len} bytes is longer than the format allows")]
+    RecordTooLong {
+        /// Its encoded length.
+        len: usize,
+    },
+}

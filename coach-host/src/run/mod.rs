@@ -1,0 +1,114 @@
+//! `coach run`: the team at a competition or against the league's simulator. FIRASim vision and
+//! VSSReferee calls in, wheel commands out (FIRASim packets or the serial radio), in real time,
+//! with the team's policy running in coach-core's coach loop.
+//!
+//! | module | what it is |
+//! |---|---|
+//! | [`config`] | flags over a TOML file over defaults |
+//! | [`brain`] | the team spec as a coach-core coach loop |
+//! | [`runner`] | the loop: sockets, safety, referee, placements, the recorder's hook |
+//! | [`status`] | the live status line |
+//! | [`radio_output`] | the serial radio as a command output |
+//! | [`record`] | `--record FILE`: the loop's frames, calls and commands as a recording |
+//! | [`bench`] | `coach bench run`: vision datagram in → command datagram out, over loopback |
+//!
+//! Ctrl-C and SIGTERM end the loop cleanly: the robots get a stop command before the process
+//! exits.
+
+pub mod bench;
+pub mod brain;
+pub mod config;
+pub mod radio_output;
+pub mod record;
+pub mod runner;
+pub mod status;
+
+use std::net::SocketAddr;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use anyhow::{Context, Result};
+use tracing::warn;
+
+pub use config::{RunArgs, UsageError};
+
+use crate::net::command::{CommandOutput, FiraSimOutput};
+use config::OutputSpec;
+use runner::Runner;
+
+/// A flag set by Ctrl-C or SIGTERM (installed once a process; later calls share it).
+pub fn stop_flag() -> Arc<AtomicBool> {
+    static FLAG: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
+    FLAG.get_or_init(|| {
+        let flag = Arc::new(AtomicBool::new(false));
+        let setter = Arc::clone(&flag);
+        if let Err(e) = ctrlc::set_handler(move || setter.store(true, Ordering::Relaxed)) {
+            warn!(error = %e, "no Ctrl-C handler: stop with --duration");
+        }
+        flag
+    })
+    .clone()
+}
+
+/// Starts logging to standard error (`RUST_LOG` filters; info by default), once.
+pub fn init_logging() {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    let ansi = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).with_ansi(ansi).try_init();
+}
+
+/// The command output a plan names.
+pub fn open_output(spec: &OutputSpec, team: coach_core::world::TeamColor) -> Result<Box<dyn CommandOutput>> {
+    match spec {
+        OutputSpec::FiraSim(addr) => {
+            let out = FiraSimOutput::new(SocketAddr::V4(*addr), team)
+                .with_context(|| format!("opening the command socket for {addr}"))?;
+            Ok(Box::new(out))
+        }
+        OutputSpec::Serial(address) => {
+            let out = radio_output::RadioOutput::open(address)
+                .map_err(|e| anyhow::Error::new(UsageError(format!("cannot open the radio {address}: {e}"))))?;
+            Ok(Box::new(out))
+        }
+    }
+}
+
+/// `coach run`.
+pub fn command(args: &RunArgs) -> Result<()> {
+    let plan = config::resolve(args)?;
+    init_logging();
+    let output = open_output(&plan.output, plan.settings.team)?;
+    let brain = brain::Brain::new(&plan.policy);
+    tracing::info!(team = ?plan.settings.team, side = ?plan.settings.first_half_side, policy = %plan.policy,
+        vision = %plan.settings.vision, referee = ?plan.settings.referee, "coach run starting");
+    let team = plan.settings.team;
+    let mut runner = Runner::bind(plan.settings, brain, output)?;
+    let recording = match &plan.record {
+        Some(path) => {
+            let recorder = record::RunRecorder::create(path, team, &plan.policy)
+                .map_err(|e| anyhow::Error::new(UsageError(format!("cannot record to {}: {e}", path.display()))))?;
+            let status = recorder.status();
+            runner.set_recorder(Box::new(recorder));
+            Some((path, status))
+        }
+        None => None,
+    };
+    let stats = runner.run(&stop_flag())?;
+    if let Some((path, status)) = recording {
+        let status = status.lock().unwrap_or_else(std::sync::PoisonError::into_inner).clone();
+        if let Some(e) = status.error {
+            anyhow::bail!("recording to {} failed after {} records: {e}", path.display(), status.records);
+        }
+        eprintln!("recorded {} records ({} bytes) to {}", status.records, status.bytes, path.display());
+    }
+    eprintln!(
+        "coach run: {} frames, {} skipped, {} referee calls, {} placements, {} vision losses",
+        stats.frames,
+        stats.skipped.total(),
+        stats.referee_calls,
+        stats.placements,
+        stats.vision_losses
+    );
+    Ok(())
+}

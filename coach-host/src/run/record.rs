@@ -1,0 +1,275 @@
+//! `coach run --record FILE`: the live loop's frames, referee calls and commands as a recording,
+//! in the same format as `coach play --record` ([`crate::recording`]), checked the same way by
+//! `coach replay FILE --check`.
+//!
+//! [`RunRecorder`] is the loop's [`FrameSink`]. The header has [`Clock::Wall`], source
+//! [`RUN_SOURCE`] and our team as its one coached team (colour, spec, model fingerprint). Each
+//! frame that became commands is one record, flushed at once: its number (from 0), the time in
+//! microseconds since the loop started, the vision frame as received (already validated into the
+//! world the coach saw), and our team's [`TeamRecord`]: the match info, the decision, the
+//! formation, the wheel commands sent, and the radio frame of that command with its sequence
+//! number (what the serial link was handed, or, with FIRASim output, what it would have been).
+//!
+//! What the loop does that a replayed coach would not see is in the frame's events, as JSON text
+//! ([`RunEvent`], tagged by `"kind"`), on the first frame after it happened:
+//!
+//! - `referee`: a call obeyed (HALT, STOP, GAME_ON, a restart with the placement sent), and
+//!   whether it changed sides, which resets the coach: the check resets its coach there too;
+//! - `stop`: a stop command sent between frames (a referee call, vision lost, the exit), with its
+//!   sequence number and radio bytes: the check rebuilds those bytes and numbers on after them;
+//! - `held`: the referee held play in this frame, so the commands sent were stops; the record
+//!   keeps the coach's own commands, and the check compares both.
+//!
+//! The exit stops come after the last frame: a run that ends normally adds one last record with
+//! no team, the last vision frame again, and those stops as events. A killed run has no such
+//! record, and loses at most the frame being written.
+
+use std::fs::File;
+use std::io::Write;
+use std::path::Path;
+use std::sync::{Arc, Mutex, PoisonError};
+
+use coach_core::field::Side;
+use coach_core::robot::WheelSpeeds;
+use coach_core::wire::{CommandFrame, WireMessage};
+use coach_core::world::{ROBOTS_PER_TEAM, RawFrame, TeamColor};
+use serde::{Deserialize, Serialize};
+use tracing::warn;
+
+use super::runner::{CallApplied, FrameRecord as LoopFrame, FrameSink, PlayState, StopCause, StopSent};
+use crate::net::referee::{CallKind, RestartKind};
+use crate::recording::{
+    Clock, FrameRecord, Header, ModelFingerprint, RecordingError, RecordingWriter, RefereeEventRecord, TeamHeader,
+    team_record,
+};
+use crate::team::{TeamOutput, TeamSpec};
+
+/// The header's source of a `coach run` recording.
+pub const RUN_SOURCE: &str = "coach run";
+
+/// What a live run records beyond the frames, one JSON event each.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum RunEvent {
+    /// A referee call the loop obeyed.
+    Referee {
+        /// The command, as VSSReferee names it: `HALT`, `STOP`, `GAME_ON`, `KICKOFF`,
+        /// `PENALTY_KICK`, `GOAL_KICK`, `FREE_BALL`.
+        command: String,
+        /// The team that kicks, for a restart.
+        kicker: Option<TeamColor>,
+        /// The absolute quadrant of a free ball.
+        quadrant: Option<String>,
+        /// The half the referee named.
+        half: Option<String>,
+        /// The referee's clock, seconds.
+        timestamp: f64,
+        /// The loop's play state after it (`Running`, `Halted`, `Stopped`, `Placing`).
+        play: String,
+        /// The side we defend after it.
+        side: Side,
+        /// Whether it changed sides and so reset the coach.
+        reset: bool,
+        /// For a restart, the placement sent: (x, y, heading) of robots 0, 1, 2, team frame.
+        placement: Option<[[f32; 3]; ROBOTS_PER_TEAM]>,
+    },
+    /// A stop command sent between frames.
+    Stop {
+        /// Why: `halt`, `stop`, `placing`, `vision_lost` or `exit`.
+        cause: String,
+        /// Its sequence number.
+        seq: u16,
+        /// Its radio flags.
+        flags: u8,
+        /// Its radio frame, 0x00 delimiter included.
+        radio: Vec<u8>,
+    },
+    /// The referee held play in this frame: the commands sent were stops, not these.
+    Held {
+        /// The play state (`Halted`, `Stopped`, `Placing`).
+        play: String,
+        /// The coach's own wheel commands (left, right) for robots 0, 1, 2, rad/s.
+        coach_wheels: [[f32; 2]; ROBOTS_PER_TEAM],
+        /// The same, as `f32` bits, for a bit-exact check.
+        coach_wheel_bits: [[u32; 2]; ROBOTS_PER_TEAM],
+    },
+}
+
+impl RunEvent {
+    /// The held event for the coach's own `wheels`.
+    pub fn held(play: PlayState, wheels: &[WheelSpeeds; ROBOTS_PER_TEAM]) -> RunEvent {
+        RunEvent::Held {
+            play: format!("{play:?}"),
+            coach_wheels: wheels.map(|w| [w.left, w.right]),
+            coach_wheel_bits: wheels.map(|w| [w.left.to_bits(), w.right.to_bits()]),
+        }
+    }
+
+    /// The radio frame of a stop command: its bytes, 0x00 delimiter included.
+    pub fn stop_bytes(seq: u16, flags: u8) -> Vec<u8> {
+        CommandFrame::from_wheel_speeds(seq, &[WheelSpeeds::STOP; ROBOTS_PER_TEAM], flags).encode_vec().to_vec()
+    }
+}
+
+fn cause_name(cause: StopCause) -> &'static str {
+    match cause {
+        StopCause::Referee(PlayState::Halted) => "halt",
+        StopCause::Referee(PlayState::Stopped) => "stop",
+        StopCause::Referee(PlayState::Placing) => "placing",
+        StopCause::Referee(PlayState::Running) => "running",
+        StopCause::VisionLost => "vision_lost",
+        StopCause::Exit => "exit",
+    }
+}
+
+fn call_event(applied: &CallApplied<'_>) -> RunEvent {
+    let (command, kicker, quadrant) = match applied.call.kind {
+        CallKind::Halt => ("HALT", None, None),
+        CallKind::Stop => ("STOP", None, None),
+        CallKind::GameOn => ("GAME_ON", None, None),
+        CallKind::Restart(r) => match r.kind {
+            RestartKind::KickOff => ("KICKOFF", r.kicker, None),
+            RestartKind::PenaltyKick => ("PENALTY_KICK", r.kicker, None),
+            RestartKind::GoalKick => ("GOAL_KICK", r.kicker, None),
+            RestartKind::FreeBall(q) => ("FREE_BALL", r.kicker, Some(format!("{q:?}"))),
+        },
+    };
+    RunEvent::Referee {
+        command: command.to_string(),
+        kicker,
+        quadrant,
+        half: applied.call.half.map(|h| format!("{h:?}")),
+        timestamp: applied.call.timestamp,
+        play: format!("{:?}", applied.play),
+        side: applied.side,
+        reset: applied.reset,
+        placement: applied.placement.map(|p| p.robots.map(|r| [r.pos.x, r.pos.y, r.heading])),
+    }
+}
+
+/// The header of a `coach run` recording of team `color` played by `spec`; reads a learned
+/// team's model file to fingerprint it.
+pub fn run_header(color: TeamColor, spec: &TeamSpec) -> Result<Header, RecordingError> {
+    let model = match spec {
+        TeamSpec::Learned(l) => Some(ModelFingerprint::of(&std::fs::read(&l.path)?)),
+        _ => None,
+    };
+    let team = TeamHeader { color, spec: spec.to_string(), coached: true, model };
+    Ok(Header::new(RUN_SOURCE, Clock::Wall, None, vec![team]))
+}
+
+/// How a recording is going: what the command reports when the loop ends.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct RecorderStatus {
+    /// Records written, the last one without a team included.
+    pub records: u64,
+    /// Bytes written, preamble and header included.
+    pub bytes: u64,
+    /// The first write error; nothing more was recorded after it.
+    pub error: Option<String>,
+}
+
+/// The loop's recorder: one record per frame, events on the next frame.
+pub struct RunRecorder<W: Write + Send> {
+    writer: Option<RecordingWriter<W>>,
+    color: TeamColor,
+    frames: u64,
+    pending: Vec<RefereeEventRecord>,
+    last_raw: RawFrame,
+    status: Arc<Mutex<RecorderStatus>>,
+}
+
+impl RunRecorder<File> {
+    /// Creates (or truncates) the recording at `path` for team `color` played by `spec`.
+    pub fn create(path: &Path, color: TeamColor, spec: &TeamSpec) -> Result<RunRecorder<File>, RecordingError> {
+        Ok(RunRecorder::new(RecordingWriter::create(path, &run_header(color, spec)?)?, color))
+    }
+}
+
+impl<W: Write + Send> RunRecorder<W> {
+    /// A recorder appending to `writer` (whose header is written) for team `color`.
+    pub fn new(writer: RecordingWriter<W>, color: TeamColor) -> RunRecorder<W> {
+        let status = RecorderStatus { records: 0, bytes: writer.bytes(), error: None };
+        RunRecorder {
+            writer: Some(writer),
+            color,
+            frames: 0,
+            pending: Vec::new(),
+            last_raw: RawFrame::default(),
+            status: Arc::new(Mutex::new(status)),
+        }
+    }
+
+    /// A handle on the recording's status, to read once the recorder is in the loop.
+    pub fn status(&self) -> Arc<Mutex<RecorderStatus>> {
+        Arc::clone(&self.status)
+    }
+
+    fn event(&mut self, now_us: u64, event: &RunEvent) {
+        // Serialising these plain structs to a String cannot fail.
+        let json = serde_json::to_string(event).unwrap_or_else(|_| "{}".to_string());
+        self.pending.push(RefereeEventRecord { time_s: (now_us as f64 / 1e6) as f32, json });
+    }
+
+    fn write(&mut self, record: &FrameRecord) {
+        let Some(writer) = self.writer.as_mut() else { return };
+        let result = writer.write_frame(record);
+        let mut status = self.status.lock().unwrap_or_else(PoisonError::into_inner);
+        status.bytes = writer.bytes();
+        match result {
+            Ok(()) => status.records += 1,
+            Err(e) => {
+                warn!(error = %e, "the recording failed: nothing more is recorded");
+                status.error = Some(e.to_string());
+                self.writer = None;
+            }
+        }
+    }
+}
+
+impl<W: Write + Send> FrameSink for RunRecorder<W> {
+    fn frame(&mut self, r: &LoopFrame<'_>) {
+        if r.play != PlayState::Running {
+            self.event(r.now_us, &RunEvent::held(r.play, &r.tick.wheels));
+        }
+        let out = TeamOutput { formation: r.tick.formation, wheels: *r.sent, decision: r.tick.decision };
+        let record = FrameRecord {
+            frame: self.frames,
+            time_us: r.now_us,
+            raw: r.raw.clone(),
+            events: std::mem::take(&mut self.pending),
+            teams: vec![team_record(self.color, r.side, *r.info, &out, r.seq)],
+        };
+        self.frames += 1;
+        self.write(&record);
+        self.last_raw = record.raw;
+    }
+
+    fn call(&mut self, call: &CallApplied<'_>) {
+        self.event(call.now_us, &call_event(call));
+    }
+
+    fn stop(&mut self, stop: &StopSent) {
+        let event = RunEvent::Stop {
+            cause: cause_name(stop.cause).to_string(),
+            seq: stop.seq,
+            flags: stop.flags,
+            radio: RunEvent::stop_bytes(stop.seq, stop.flags),
+        };
+        self.event(stop.now_us, &event);
+    }
+
+    fn finish(&mut self, now_us: u64) {
+        if self.pending.is_empty() {
+            return;
+        }
+        let record = FrameRecord {
+            frame: self.frames,
+            time_us: now_us,
+            raw: std::mem::take(&mut self.last_raw),
+            events: std::mem::take(&mut self.pending),
+            teams: Vec::new(),
+        };
+        self.write(&record);
+    }
+}

@@ -1,0 +1,590 @@
+//! The deployment loop of `coach run`: FIRASim vision and VSSReferee calls in, wheel commands out.
+//!
+//! One thread does everything, in the order a frame needs it: read a vision datagram (waiting at
+//! most [`POLL`]), validate it into coach-core's [`World`] in the team frame, tick coach-core's
+//! coach loop, and send the commands at once; between datagrams it drains the referee socket and
+//! ticks the coach's idle path so that 100 ms without valid vision stops the robots.
+//!
+//! Promises:
+//! - a datagram that is not a usable frame (garbage, truncated, another message, NaN, ids out of
+//!   range, older than the last frame) is counted and skipped: no command goes out for it;
+//! - no valid vision for [`coach_core::coach::VISION_TIMEOUT_US`] → a stop command (repeated
+//!   every [`STOP_REPEAT`]) and one log line; commands resume with the next valid frame;
+//! - HALT and STOP stop the robots, a restart stops them and sends the team's placement
+//!   (coach-core's [`placement::place`], made absolute), GAME_ON resumes;
+//! - the sides follow the referee's half: our side in the first half is a setting, and the other
+//!   in the second;
+//! - however [`Runner::run`] ends (the stop flag, the duration, an error) it sends a stop command
+//!   [`EXIT_STOPS`] times before returning.
+//!
+//! A [`FrameSink`] (the recorder of `coach run --record`) sees every frame that became commands,
+//! every referee call obeyed, and every stop sent outside a frame's answer. Every command handed
+//! to the output takes the next sequence number, from 0, wrapping: the numbers the serial radio
+//! link gives its frames ([`crate::radio::RadioLink::send`] and [`crate::radio::RadioLink::stop`]
+//! each take one), so a sink knows the number of each command without asking the output.
+
+use std::io::{self, IsTerminal, Write};
+use std::net::{Ipv4Addr, SocketAddr, SocketAddrV4, UdpSocket};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use coach_core::coach::{StopReason, TickOutput};
+use coach_core::field::Side;
+use coach_core::observation::MatchInfo;
+use coach_core::placement::{self, Placement};
+use coach_core::robot::WheelSpeeds;
+use coach_core::world::{ROBOTS_PER_TEAM, RawFrame, TeamColor, World};
+use prost::Message;
+use tracing::{debug, info, warn};
+
+use super::brain::Brain;
+use super::status::StatusWindow;
+use crate::net::command::CommandOutput;
+use crate::net::referee::{self, CallKind, RefereeCall};
+use crate::net::socket::{self, MAX_DATAGRAM};
+use crate::net::vision::{SkipCounts, VisionDecoder, VisionFrame};
+
+/// Longest wait for a vision datagram before the loop looks at the referee and the clock.
+pub const POLL: Duration = Duration::from_millis(2);
+/// How often a stop is repeated while the robots are kept stopped with no frames coming.
+pub const STOP_REPEAT: Duration = Duration::from_millis(100);
+/// Stop commands sent when the loop ends (UDP may lose one).
+pub const EXIT_STOPS: usize = 3;
+/// How often the idle path runs when no valid frame comes.
+const IDLE_EVERY: Duration = Duration::from_millis(5);
+
+/// What `coach run` is told to do (the command line and config file, resolved).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunSettings {
+    /// Our colour.
+    pub team: TeamColor,
+    /// The side we defend in the first half.
+    pub first_half_side: Side,
+    /// Where vision arrives: a multicast group, or a unicast address (port 0: any free port).
+    pub vision: SocketAddrV4,
+    /// The interface multicast groups are joined on and sent from.
+    pub iface: Ipv4Addr,
+    /// Where referee calls arrive, if a referee is used.
+    pub referee: Option<SocketAddrV4>,
+    /// Where placements go.
+    pub placements: SocketAddrV4,
+    /// Length of a half, seconds (for the time left the policy sees).
+    pub half_secs: f32,
+    /// Stop after this long.
+    pub duration: Option<Duration>,
+    /// How often the status line is printed; `None` for never.
+    pub status_every: Option<Duration>,
+}
+
+/// Whether play runs, as the referee says.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlayState {
+    /// Play runs (also before any referee call).
+    Running,
+    /// HALT.
+    Halted,
+    /// STOP.
+    Stopped,
+    /// A restart was called; waiting for GAME_ON.
+    Placing,
+}
+
+/// Counts of what the loop did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RunStats {
+    /// Vision frames that became commands.
+    pub frames: u64,
+    /// Vision datagrams skipped, by reason.
+    pub skipped: SkipCounts,
+    /// Command sends that failed.
+    pub send_errors: u64,
+    /// Stop commands sent (vision loss, referee, exit).
+    pub stops: u64,
+    /// Times vision was lost for longer than the timeout.
+    pub vision_losses: u64,
+    /// Referee calls obeyed.
+    pub referee_calls: u64,
+    /// Referee datagrams skipped.
+    pub referee_skipped: u64,
+    /// Placements sent.
+    pub placements: u64,
+}
+
+/// What one frame did, as a recorder sees it.
+#[derive(Clone, Copy, Debug)]
+pub struct FrameRecord<'a> {
+    /// Microseconds since the loop started, when the datagram was read.
+    pub now_us: u64,
+    /// FIRASim's step counter.
+    pub step: u32,
+    /// The frame as it arrived (absolute).
+    pub raw: &'a RawFrame,
+    /// The validated world, team frame.
+    pub world: &'a World,
+    /// The match situation the coach saw.
+    pub info: &'a MatchInfo,
+    /// What the coach loop did.
+    pub tick: &'a TickOutput,
+    /// The commands actually sent (stops while the referee holds play).
+    pub sent: &'a [WheelSpeeds; ROBOTS_PER_TEAM],
+    /// The referee's state.
+    pub play: PlayState,
+    /// The side we defended in this frame.
+    pub side: Side,
+    /// Sequence number of the command sent for this frame.
+    pub seq: u16,
+}
+
+/// Why the loop sent a stop command outside a frame's answer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StopCause {
+    /// The referee's call put play in this state (HALT, STOP or a restart).
+    Referee(PlayState),
+    /// No valid vision within the timeout (sent once, then every [`STOP_REPEAT`]).
+    VisionLost,
+    /// The loop is ending.
+    Exit,
+}
+
+/// A stop command sent outside a frame's answer, as a recorder sees it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StopSent {
+    /// Microseconds since the loop started.
+    pub now_us: u64,
+    /// Why.
+    pub cause: StopCause,
+    /// Its sequence number.
+    pub seq: u16,
+    /// Its radio flags: [`coach_core::wire::FLAG_STOP`] for the exit stops, 0 otherwise.
+    pub flags: u8,
+}
+
+/// A referee call the loop obeyed, as a recorder sees it.
+#[derive(Clone, Copy, Debug)]
+pub struct CallApplied<'a> {
+    /// Microseconds since the loop started.
+    pub now_us: u64,
+    /// The call.
+    pub call: &'a RefereeCall,
+    /// The referee's state after it.
+    pub play: PlayState,
+    /// The side we defend after it.
+    pub side: Side,
+    /// Whether it changed sides, and so reset the coach (frame stack and formation).
+    pub reset: bool,
+    /// The placement sent for a restart, in our team frame.
+    pub placement: Option<&'a Placement>,
+}
+
+/// Takes each frame's data: where a recorder plugs into the loop.
+pub trait FrameSink: Send {
+    /// Called once for every frame that became commands, after they were sent.
+    fn frame(&mut self, record: &FrameRecord<'_>);
+    /// Called for every referee call obeyed, after it took effect.
+    fn call(&mut self, _call: &CallApplied<'_>) {}
+    /// Called for every stop command sent outside a frame's answer, after it was sent.
+    fn stop(&mut self, _stop: &StopSent) {}
+    /// Called once when the loop ends, after the exit stops.
+    fn finish(&mut self, _now_us: u64) {}
+}
+
+/// Why the loop could not start or went on no longer.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// A socket could not be opened.
+    #[error("opening {what} on {addr}: {source}")]
+    Bind {
+        /// Which socket.
+        what: &'static str,
+        /// Its address.
+        addr: SocketAddrV4,
+        /// Why.
+        source: io::Error,
+    },
+    /// Reading a socket failed.
+    #[error("reading {what}: {source}")]
+    Read {
+        /// Which socket.
+        what: &'static str,
+        /// Why.
+        source: io::Error,
+    },
+    /// The stop command could not be sent at exit.
+    #[error("sending the final stop command: {0}")]
+    FinalStop(crate::net::command::OutputError),
+}
+
+/// The loop, its sockets and its state.
+pub struct Runner {
+    settings: RunSettings,
+    brain: Brain,
+    output: Box<dyn CommandOutput>,
+    vision: UdpSocket,
+    referee: Option<UdpSocket>,
+    placement_tx: Option<UdpSocket>,
+    decoder: VisionDecoder,
+    frame: VisionFrame,
+    side: Side,
+    play: PlayState,
+    started: Instant,
+    last_tick: Instant,
+    vision_lost: bool,
+    last_stop: Option<Instant>,
+    stats: RunStats,
+    window: StatusWindow,
+    recorder: Option<Box<dyn FrameSink>>,
+    latencies_ns: Option<Vec<u32>>,
+    next_seq: u16,
+}
+
+fn bind(what: &'static str, addr: SocketAddrV4, iface: Ipv4Addr) -> Result<UdpSocket, RunError> {
+    socket::receiver(addr, iface).map_err(|source| RunError::Bind { what, addr, source })
+}
+
+fn is_timeout(e: &io::Error) -> bool {
+    matches!(e.kind(), io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut | io::ErrorKind::Interrupted)
+}
+
+impl Runner {
+    /// Opens the sockets; nothing is sent yet.
+    pub fn bind(settings: RunSettings, brain: Brain, output: Box<dyn CommandOutput>) -> Result<Runner, RunError> {
+        let vision = bind("the vision socket", settings.vision, settings.iface)?;
+        vision.set_read_timeout(Some(POLL)).map_err(|source| RunError::Read { what: "vision", source })?;
+        let (referee, placement_tx) = match settings.referee {
+            Some(addr) => {
+                let rx = bind("the referee socket", addr, settings.iface)?;
+                rx.set_nonblocking(true).map_err(|source| RunError::Read { what: "referee", source })?;
+                let tx = socket::sender(settings.iface).map_err(|source| RunError::Bind {
+                    what: "the placement socket",
+                    addr: settings.placements,
+                    source,
+                })?;
+                (Some(rx), Some(tx))
+            }
+            None => (None, None),
+        };
+        let now = Instant::now();
+        Ok(Runner {
+            side: settings.first_half_side,
+            settings,
+            brain,
+            output,
+            vision,
+            referee,
+            placement_tx,
+            decoder: VisionDecoder::new(),
+            frame: VisionFrame::default(),
+            play: PlayState::Running,
+            started: now,
+            last_tick: now,
+            vision_lost: false,
+            last_stop: None,
+            stats: RunStats::default(),
+            window: StatusWindow::new(now),
+            recorder: None,
+            latencies_ns: None,
+            next_seq: 0,
+        })
+    }
+
+    /// The local address vision is read on (to learn a port picked by the system).
+    pub fn vision_addr(&self) -> io::Result<SocketAddr> {
+        self.vision.local_addr()
+    }
+
+    /// The local address referee calls are read on.
+    pub fn referee_addr(&self) -> Option<SocketAddr> {
+        self.referee.as_ref().and_then(|s| s.local_addr().ok())
+    }
+
+    /// Plugs a recorder in: it gets every frame that became commands.
+    pub fn set_recorder(&mut self, recorder: Box<dyn FrameSink>) {
+        self.recorder = Some(recorder);
+    }
+
+    /// Keeps every frame's latency (ns), for a benchmark.
+    pub fn keep_latencies(&mut self) {
+        self.latencies_ns = Some(Vec::with_capacity(1 << 16));
+    }
+
+    /// Every frame's latency so far, ns, if kept.
+    pub fn latencies_ns(&self) -> &[u32] {
+        self.latencies_ns.as_deref().unwrap_or(&[])
+    }
+
+    /// What the loop has done.
+    pub fn stats(&self) -> RunStats {
+        self.stats
+    }
+
+    /// The side we defend now.
+    pub fn side(&self) -> Side {
+        self.side
+    }
+
+    /// Runs until `stop` is set, the duration is over, or a socket fails; then stops the robots.
+    pub fn run(&mut self, stop: &AtomicBool) -> Result<RunStats, RunError> {
+        self.started = Instant::now();
+        self.last_tick = self.started;
+        let outcome = self.run_until(stop);
+        let mut last = Ok(());
+        for _ in 0..EXIT_STOPS {
+            last = self.output.stop();
+            self.stats.stops += 1;
+            let seq = self.take_seq();
+            let now_us = self.now_us(Instant::now());
+            let flags = coach_core::wire::FLAG_STOP;
+            self.report_stop(StopSent { now_us, cause: StopCause::Exit, seq, flags });
+        }
+        let now_us = self.now_us(Instant::now());
+        if let Some(recorder) = self.recorder.as_mut() {
+            recorder.finish(now_us);
+        }
+        if self.settings.status_every.is_some() && io::stderr().is_terminal() {
+            eprintln!();
+        }
+        info!(frames = self.stats.frames, skipped = self.stats.skipped.total(), "coach run ended: robots stopped");
+        outcome?;
+        last.map_err(RunError::FinalStop)?;
+        Ok(self.stats)
+    }
+
+    fn run_until(&mut self, stop: &AtomicBool) -> Result<(), RunError> {
+        let mut buf = [0u8; MAX_DATAGRAM];
+        loop {
+            if stop.load(Ordering::Relaxed) {
+                info!("stop requested");
+                return Ok(());
+            }
+            if self.settings.duration.is_some_and(|d| self.started.elapsed() >= d) {
+                info!("duration elapsed");
+                return Ok(());
+            }
+            self.poll_referee(&mut buf)?;
+            match self.vision.recv(&mut buf) {
+                Ok(n) => {
+                    let received = Instant::now();
+                    if let Some(bytes) = buf.get(..n) {
+                        self.on_vision(bytes, received);
+                    }
+                }
+                Err(e) if is_timeout(&e) => {}
+                Err(source) => return Err(RunError::Read { what: "vision", source }),
+            }
+            self.check_idle();
+            self.print_status();
+        }
+    }
+
+    fn now_us(&self, at: Instant) -> u64 {
+        u64::try_from(at.saturating_duration_since(self.started).as_micros()).unwrap_or(u64::MAX)
+    }
+
+    fn match_info(&self) -> MatchInfo {
+        let (ours, theirs) = match self.settings.team {
+            TeamColor::Yellow => (self.frame.goals_yellow, self.frame.goals_blue),
+            TeamColor::Blue => (self.frame.goals_blue, self.frame.goals_yellow),
+        };
+        let match_ms = 2.0 * f64::from(self.settings.half_secs.max(1.0)) * 1000.0;
+        let time_left = (1.0 - f64::from(self.frame.step) / match_ms).clamp(0.0, 1.0) as f32;
+        let goals = |g: u32| u16::try_from(g).unwrap_or(u16::MAX);
+        MatchInfo { goals_for: goals(ours), goals_against: goals(theirs), time_left }
+    }
+
+    fn on_vision(&mut self, bytes: &[u8], received: Instant) {
+        if let Err(skip) = self.decoder.decode_into(bytes, &mut self.frame) {
+            debug!(?skip, len = bytes.len(), "vision datagram skipped");
+            self.stats.skipped.count(skip);
+            return;
+        }
+        let world = match World::from_raw(&self.frame.raw, self.settings.team, self.side) {
+            Ok(w) => w,
+            Err(e) => {
+                debug!(error = %e, "vision frame refused");
+                self.stats.skipped.invalid += 1;
+                return;
+            }
+        };
+        let now_us = self.now_us(received);
+        let info = self.match_info();
+        let tick = self.brain.tick(now_us, &world, &info);
+        self.last_tick = received;
+        if self.vision_lost {
+            self.vision_lost = false;
+            info!("vision is back: the robots resume");
+        }
+        let sent = if self.play == PlayState::Running && tick.stopped.is_none() {
+            tick.wheels
+        } else {
+            [WheelSpeeds::STOP; ROBOTS_PER_TEAM]
+        };
+        let seq = self.send(&sent);
+        self.stats.frames += 1;
+        let latency = received.elapsed();
+        self.window.record(latency);
+        if let Some(all) = self.latencies_ns.as_mut() {
+            all.push(u32::try_from(latency.as_nanos()).unwrap_or(u32::MAX));
+        }
+        // The recorder's place in the loop: every frame that became commands, after sending.
+        if let Some(recorder) = self.recorder.as_mut() {
+            let record = FrameRecord {
+                now_us,
+                step: self.frame.step,
+                raw: &self.frame.raw,
+                world: &world,
+                info: &info,
+                tick: &tick,
+                sent: &sent,
+                play: self.play,
+                side: self.side,
+                seq,
+            };
+            recorder.frame(&record);
+        }
+    }
+
+    fn take_seq(&mut self) -> u16 {
+        let seq = self.next_seq;
+        self.next_seq = seq.wrapping_add(1);
+        seq
+    }
+
+    /// Hands `wheels` to the output; returns the command's sequence number.
+    fn send(&mut self, wheels: &[WheelSpeeds; ROBOTS_PER_TEAM]) -> u16 {
+        if let Err(e) = self.output.send(wheels) {
+            self.stats.send_errors += 1;
+            if self.stats.send_errors.is_power_of_two() {
+                warn!(error = %e, count = self.stats.send_errors, "commands not delivered");
+            }
+        }
+        self.take_seq()
+    }
+
+    fn report_stop(&mut self, stop: StopSent) {
+        if let Some(recorder) = self.recorder.as_mut() {
+            recorder.stop(&stop);
+        }
+    }
+
+    fn send_stop(&mut self, now: Instant, cause: StopCause) {
+        let seq = self.send(&[WheelSpeeds::STOP; ROBOTS_PER_TEAM]);
+        self.stats.stops += 1;
+        self.last_stop = Some(now);
+        self.report_stop(StopSent { now_us: self.now_us(now), cause, seq, flags: 0 });
+    }
+
+    fn check_idle(&mut self) {
+        let now = Instant::now();
+        if now.saturating_duration_since(self.last_tick) < IDLE_EVERY {
+            return;
+        }
+        self.last_tick = now;
+        let out = self.brain.idle(self.now_us(now));
+        if out.stopped != Some(StopReason::VisionLost) {
+            return;
+        }
+        if !self.vision_lost {
+            self.vision_lost = true;
+            self.stats.vision_losses += 1;
+            warn!("no valid vision for 100 ms: the robots are stopped");
+            self.send_stop(now, StopCause::VisionLost);
+        } else if self.last_stop.is_none_or(|t| now.saturating_duration_since(t) >= STOP_REPEAT) {
+            self.send_stop(now, StopCause::VisionLost);
+        }
+    }
+
+    fn poll_referee(&mut self, buf: &mut [u8]) -> Result<(), RunError> {
+        loop {
+            let Some(rx) = self.referee.as_ref() else { return Ok(()) };
+            let n = match rx.recv(buf) {
+                Ok(n) => n,
+                Err(e) if is_timeout(&e) => return Ok(()),
+                Err(source) => return Err(RunError::Read { what: "referee", source }),
+            };
+            match RefereeCall::decode(buf.get(..n).unwrap_or(&[])) {
+                Ok(call) => self.on_call(&call),
+                Err(e) => {
+                    self.stats.referee_skipped += 1;
+                    debug!(error = %e, "referee datagram skipped");
+                }
+            }
+        }
+    }
+
+    fn on_call(&mut self, call: &RefereeCall) {
+        self.stats.referee_calls += 1;
+        let mut reset = false;
+        if let Some(swapped) = call.half.and_then(referee::sides_swapped) {
+            let side = if swapped { self.settings.first_half_side.other() } else { self.settings.first_half_side };
+            if side != self.side {
+                info!(?side, half = ?call.half, "the teams changed sides");
+                self.side = side;
+                self.brain.reset();
+                reset = true;
+            }
+        }
+        let before = self.play;
+        let mut placement = None;
+        self.play = match call.kind {
+            CallKind::Halt => PlayState::Halted,
+            CallKind::Stop => PlayState::Stopped,
+            CallKind::GameOn => PlayState::Running,
+            CallKind::Restart(restart) => {
+                let (situation, kicking) = restart.for_team(self.settings.team, self.side);
+                let placed = placement::place(situation, kicking, self.brain.formation());
+                let message = referee::placement_message(self.settings.team, self.side, &placed);
+                if let Some(tx) = self.placement_tx.as_ref() {
+                    match tx.send_to(&message.encode_to_vec(), self.settings.placements) {
+                        Ok(_) => self.stats.placements += 1,
+                        Err(e) => warn!(error = %e, "placement not sent"),
+                    }
+                }
+                info!(?situation, kicking, "restart: placement sent");
+                placement = Some(placed);
+                PlayState::Placing
+            }
+        };
+        if before != self.play {
+            info!(play = ?self.play, "referee");
+        }
+        let now = Instant::now();
+        let now_us = self.now_us(now);
+        if let Some(recorder) = self.recorder.as_mut() {
+            let applied =
+                CallApplied { now_us, call, play: self.play, side: self.side, reset, placement: placement.as_ref() };
+            recorder.call(&applied);
+        }
+        if self.play != PlayState::Running {
+            self.send_stop(now, StopCause::Referee(self.play));
+        }
+    }
+
+    fn print_status(&mut self) {
+        let Some(every) = self.settings.status_every else { return };
+        let now = Instant::now();
+        if !self.window.due(now, every) {
+            return;
+        }
+        let f = self.window.take(now);
+        let s = self.stats.skipped;
+        let line = format!(
+            "{:5.1} frames/s | latency p50 {} µs p99 {} µs max {} µs | {} {} | {:?}{} | {} | skipped {} (malformed {}, foreign {}, invalid {}, stale {})",
+            f.fps,
+            f.p50_us,
+            f.p99_us,
+            f.max_us,
+            self.brain.name(),
+            self.brain.formation(),
+            self.play,
+            if self.vision_lost { " | VISION LOST" } else { "" },
+            self.output.link_state(),
+            s.total(),
+            s.malformed,
+            s.foreign,
+            s.invalid,
+            s.stale,
+        );
+        let mut err = io::stderr().lock();
+        let _ = if err.is_terminal() { write!(err, "\r{line}\x1b[K") } else { writeln!(err, "{line}") };
+    }
+}
