@@ -1,32 +1,40 @@
-//! `coach eval`: full matches of a frozen policy against a list of opponents, summarised the way
-//! the Coach-RL paper's tables are: team score mean (std) × opponent score mean (std), with wins,
-//! draws, losses, the win/loss ratio and penalties committed per match.
+//! `coach eval`: full matches of one or more frozen policies against a list of opponents,
+//! summarised the way the Coach-RL paper's tables are: team score mean (std) × opponent score
+//! mean (std), with wins, draws, losses, the win/loss ratio and penalties committed per match.
 //!
 //! Match `i` against an opponent uses seed `seed + i` (the default base is far from anything a
-//! training run draws) and the policy plays yellow in even matches and blue in odd ones, so
-//! neither colour nor the first kick-off favours it. Matches run in parallel over the cores.
+//! training run draws), for every policy alike, and the policy plays yellow in even matches and
+//! blue in odd ones, so neither colour nor the first kick-off favours it. Matches run in
+//! parallel over the cores.
 //!
-//! With `--out DIR` it also writes every match (`eval.json`) and the evaluation's figures
-//! (action distribution, penalties–goals; [`crate::figures`]) into DIR, learning curves from
-//! each `--log`, and with `--report` the markdown report `results.md` ([`report`]). Everything a
-//! run writes for an `onnx:PATH` policy carries PATH's file stem (`eval-NAME.json`,
-//! `results-NAME.md`, ...) so that two models can share one folder.
+//! With `--out DIR` it also writes every match of every policy (`eval.json`) and each policy's
+//! figures (action distribution, penalties–goals, and learning curves from its `--log`;
+//! [`crate::figures`]) into DIR, each file carrying the policy's name (an `onnx:…/NAME.onnx`
+//! model's file stem, else the team name) so that several models share one folder; with
+//! `--report` the one markdown report `DIR/results.md` for all of them ([`report`]); with
+//! `--update-card` each model's card gets its `"evaluation"` from the same run ([`card`]).
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use coach_core::formation::{FORMATION_COUNT, Formation};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use self::report::ReportInput;
+use serde_json::Value;
+
+use self::card::RunFacts;
 use crate::figures::{self, EpisodeEntry};
 use crate::sim::game::{self, MatchConfig, MatchResult};
 use crate::sim::referee::RefereeConfig;
 use crate::team::TeamSpec;
 
+pub mod card;
+mod outputs;
+pub mod paper;
 pub mod report;
+pub mod targets;
 
 /// Seed of the first evaluation match unless `--seed` says otherwise.
 pub const DEFAULT_EVAL_SEED: u64 = 1_000_000;
@@ -34,9 +42,10 @@ pub const DEFAULT_EVAL_SEED: u64 = 1_000_000;
 /// Arguments of `coach eval`.
 #[derive(Debug, clap::Args)]
 pub struct EvalArgs {
-    /// The policy evaluated: onnx:PATH or any team name.
-    #[arg(long)]
-    pub policy: TeamSpec,
+    /// A policy to evaluate: onnx:PATH or any team name. Repeat the flag, or separate policies
+    /// with commas, to evaluate several in one run; each meets the same seeds.
+    #[arg(long = "policy", value_name = "SPEC", required = true, value_delimiter = ',')]
+    pub policies: Vec<TeamSpec>,
     /// Opponents, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "balanced,offensive,heavily-offensive,ball-coach")]
     pub opponents: Vec<TeamSpec>,
@@ -49,21 +58,24 @@ pub struct EvalArgs {
     /// Length of each half in seconds.
     #[arg(long, default_value_t = 300.0, value_parser = crate::cli::positive_seconds, allow_negative_numbers = true)]
     pub half_secs: f32,
-    /// One JSON object per opponent on standard output instead of the table.
+    /// One JSON object per (policy, opponent) on standard output instead of the tables, each
+    /// with the summary's fields and `policy`.
     #[arg(long)]
     pub json: bool,
-    /// Also write `eval.json` (every match) and the figures into this directory.
+    /// Also write `eval.json` (every match) and each policy's figures into this directory.
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// A training log (`NAME.train.jsonl`) to draw learning curves from, into --out; repeat it to
-    /// draw several runs in one figure.
-    #[arg(long = "log", requires = "out")]
+    /// Training logs (`NAME.train.jsonl`) to draw learning curves from, into --out; repeat the
+    /// flag or separate logs with commas. With one policy, every log is drawn in its figure; with
+    /// several, give one log per policy in the --policy order (an empty entry for a policy
+    /// without one), e.g. `--log models/ddqn.train.jsonl,models/ddpg.train.jsonl`.
+    #[arg(long = "log", value_name = "LOG", requires = "out", value_delimiter = ',')]
     pub logs: Vec<PathBuf>,
-    /// Also write the results report `results.md` into --out.
+    /// Also write the one results report `results.md` for every policy into --out.
     #[arg(long, requires = "out")]
     pub report: bool,
-    /// Write the summaries into the `"evaluation"` field of the model card `PATH.json` beside an
-    /// onnx:PATH policy.
+    /// Write each policy's summaries into the `"evaluation"` field of its model card `PATH.json`
+    /// beside its onnx:PATH model; every policy must have one.
     #[arg(long)]
     pub update_card: bool,
 }
@@ -212,12 +224,49 @@ pub fn top_formations(outcomes: &[MatchOutcome], count: usize) -> Vec<(String, f
     ranked
 }
 
-/// The tag a run's files carry: `-NAME` for an `onnx:…/NAME.onnx` policy, else nothing.
-pub fn file_tag(policy: &TeamSpec) -> String {
+/// The name a policy's files and report section carry before de-duplication: an
+/// `onnx:…/NAME.onnx` model's file stem, else the team name with `:` as `-`.
+fn base_name(policy: &TeamSpec) -> String {
     match policy {
-        TeamSpec::Learned(l) => l.path.file_stem().map(|s| format!("-{}", s.to_string_lossy())).unwrap_or_default(),
-        _ => String::new(),
+        TeamSpec::Learned(l) => l.path.file_stem().map_or_else(|| "model".to_string(), |s| s.to_string_lossy().into()),
+        other => other.to_string().replace(':', "-"),
     }
+}
+
+/// The names of the policies of one run, in order: [`base_name`] each, with `-2`, `-3`, … added
+/// to a name already taken, so that no two policies' files collide.
+pub fn policy_names(policies: &[TeamSpec]) -> Vec<String> {
+    let mut names: Vec<String> = Vec::with_capacity(policies.len());
+    for policy in policies {
+        let base = base_name(policy);
+        let mut name = base.clone();
+        let mut n = 1;
+        while names.contains(&name) {
+            n += 1;
+            name = format!("{base}-{n}");
+        }
+        names.push(name);
+    }
+    names
+}
+
+/// The training logs of each of `policies` policies, from `--log`: all of them for a single
+/// policy; with several, none or exactly one each (an empty path: none for that policy).
+pub fn pair_logs(policies: usize, logs: &[PathBuf]) -> Result<Vec<Vec<PathBuf>>, crate::run::UsageError> {
+    let given = |p: &PathBuf| !p.as_os_str().is_empty();
+    if policies == 1 {
+        return Ok(vec![logs.iter().filter(|p| given(p)).cloned().collect()]);
+    }
+    if logs.is_empty() {
+        return Ok(vec![Vec::new(); policies]);
+    }
+    if logs.len() != policies {
+        return Err(crate::run::UsageError(format!(
+            "{} --log entries for {policies} policies: give one per policy, in the --policy order (an empty entry for none)",
+            logs.len()
+        )));
+    }
+    Ok(logs.iter().map(|p| if given(p) { vec![p.clone()] } else { Vec::new() }).collect())
 }
 
 /// The model card beside an `onnx:PATH` policy (`PATH.json`), if that file exists.
@@ -235,115 +284,60 @@ pub fn log_name(path: &Path) -> String {
     short.to_string()
 }
 
-/// What `run` writes into `--out`: every match, the figures, the report; returns the files.
-fn write_outputs(
-    args: &EvalArgs,
-    dir: &Path,
-    input: &ReportInput<'_>,
-    logs: &[(String, Vec<EpisodeEntry>)],
-) -> Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    let tag = file_tag(&args.policy);
-    let results = input.results;
-    let json: Vec<_> = results
-        .iter()
-        .map(|(s, o)| serde_json::json!({ "summary": s, "top_formations": top_formations(o, 5), "matches": o }))
-        .collect();
-    let doc = serde_json::json!({ "policy": input.policy, "seed": args.seed, "half_secs": args.half_secs, "opponents": json });
-    let eval_json = dir.join(format!("eval{tag}.json"));
-    std::fs::write(&eval_json, serde_json::to_string_pretty(&doc)? + "\n")
-        .with_context(|| format!("writing {}", eval_json.display()))?;
-    let per_opponent: Vec<(&str, &[MatchOutcome])> =
-        results.iter().map(|(s, o)| (s.opponent.as_str(), o.as_slice())).collect();
-    let stem = |name: &str| dir.join(format!("{name}{tag}"));
-    let mut drawn = vec![
-        (
-            "Action distribution".to_string(),
-            figures::action_distribution(&per_opponent, 5, input.policy, &stem("action-distribution"))?,
-        ),
-        (
-            "Penalties and goal difference".to_string(),
-            figures::penalties_goals(&per_opponent, input.policy, &stem("penalties-goals"))?,
-        ),
-    ];
-    if !logs.is_empty() {
-        let runs: Vec<(&str, &[EpisodeEntry])> = logs.iter().map(|(n, e)| (n.as_str(), e.as_slice())).collect();
-        drawn.push(("Learning curves".to_string(), figures::learning_curves(&runs, &stem("learning-curves"))?));
-    }
-    let mut written = vec![eval_json];
-    written.extend(drawn.iter().flat_map(|(_, files)| files.iter().cloned()));
-    if args.report {
-        let path = dir.join(if tag.is_empty() { "results.md".to_string() } else { format!("results{tag}.md") });
-        let text = report::render(&ReportInput { figures: &drawn, ..*input });
-        std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
-        written.push(path);
-    }
-    Ok(written)
+/// One policy of a run: what it is, what it brings (card, logs) and what it played.
+#[derive(Debug)]
+pub struct PolicyRun {
+    /// The policy.
+    pub spec: TeamSpec,
+    /// Its name in file names and the report ([`policy_names`]).
+    pub name: String,
+    /// Its model card's path, if it has one.
+    pub card_path: Option<PathBuf>,
+    /// Its model card, when the run reports or updates it.
+    pub card: Option<Value>,
+    /// Its training logs, as (legend name, episodes).
+    pub logs: Vec<(String, Vec<EpisodeEntry>)>,
+    /// The summary and the matches against each opponent, in the order played.
+    pub results: Vec<(OpponentSummary, Vec<MatchOutcome>)>,
 }
 
-/// Runs `coach eval`. Everything that can be refused (the logs, the card) is read before the
-/// first match.
-pub fn run(args: &EvalArgs) -> Result<()> {
-    if args.opponents.is_empty() {
-        bail!("name at least one opponent");
-    }
-    let card_file = card_path(&args.policy);
-    if args.update_card && card_file.is_none() {
-        bail!("--update-card needs an onnx:PATH policy with its model card (PATH with the extension .json) beside it");
-    }
-    let card = match &card_file {
-        Some(path) if args.report || args.update_card => Some(report::read_card(path)?),
-        _ => None,
-    };
-    let logs = args.logs.iter().map(|p| Ok((log_name(p), figures::read_log(p)?))).collect::<Result<Vec<_>>>()?;
-    let total = u64::from(args.matches) * args.opponents.len() as u64;
-    let bar = if args.json { ProgressBar::hidden() } else { ProgressBar::new(total) };
-    bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} matches, {elapsed} elapsed, eta {eta}")?);
-    let mut results = Vec::new();
-    for opponent in &args.opponents {
-        let outcomes = play_against(&args.policy, opponent, args.matches, args.seed, args.half_secs, &bar);
-        results.push((summarize(&opponent.to_string(), &outcomes), outcomes));
-    }
-    bar.finish_and_clear();
-    let policy = args.policy.to_string();
-    let command = report::command_line();
-    let input = ReportInput {
-        policy: &policy,
-        command: &command,
-        matches: args.matches,
-        half_secs: args.half_secs,
-        seed: args.seed,
-        results: &results,
-        figures: &[],
-        card: card.as_ref(),
-    };
-    let mut written = match &args.out {
-        Some(dir) => write_outputs(args, dir, &input, &logs)?,
-        None => Vec::new(),
-    };
-    if let (true, Some(path)) = (args.update_card, &card_file) {
-        report::update_card(path, report::evaluation_json(&input)?)?;
-        written.push(path.clone());
-    }
-    if args.json {
-        for (s, _) in &results {
-            println!("{}", serde_json::to_string(s)?);
+/// Everything of the run that can be refused (a log, a card) is read here, before any match.
+fn prepare(args: &EvalArgs) -> Result<Vec<PolicyRun>> {
+    let logs = pair_logs(args.policies.len(), &args.logs)?;
+    let names = policy_names(&args.policies);
+    let mut runs = Vec::with_capacity(args.policies.len());
+    for ((spec, name), log_paths) in args.policies.iter().zip(names).zip(logs) {
+        let card_path = card_path(spec);
+        if args.update_card && card_path.is_none() {
+            bail!(
+                "--update-card needs an onnx:PATH policy with its model card (PATH with the extension .json) beside it; {spec} has none"
+            );
         }
-        for path in &written {
-            eprintln!("wrote {}", path.display());
-        }
-        return Ok(());
+        let card = match &card_path {
+            Some(path) if args.report || args.update_card => Some(card::read_card(path)?),
+            _ => None,
+        };
+        let logs = log_paths.iter().map(|p| Ok((log_name(p), figures::read_log(p)?))).collect::<Result<Vec<_>>>()?;
+        runs.push(PolicyRun { spec: spec.clone(), name, card_path, card, logs, results: Vec::new() });
     }
+    Ok(runs)
+}
+
+fn print_table(args: &EvalArgs, run: &PolicyRun) {
     println!(
         "{} against each opponent, {} matches, 2 × {} s, seeds {}..",
-        args.policy, args.matches, args.half_secs, args.seed
+        run.spec, args.matches, args.half_secs, args.seed
     );
     println!(
         "{:<22} {:>14}   {:>14}  {:>4} {:>4} {:>4} {:>6} {:>9}  top formations",
         "opponent", "team", "opponent", "won", "drew", "lost", "W/L", "penalties"
     );
-    for (s, outcomes) in &results {
-        let ratio = s.win_loss_ratio.map_or_else(|| "∞".to_string(), |r| format!("{r:.2}"));
+    for (s, outcomes) in &run.results {
+        let ratio = match s.win_loss_ratio {
+            _ if s.wins + s.losses == 0 => "—".to_string(),
+            Some(r) => format!("{r:.2}"),
+            None => "∞".to_string(),
+        };
         let top: Vec<String> =
             top_formations(outcomes, 3).iter().map(|(f, p)| format!("{f} {:.0}%", p * 100.0)).collect();
         println!(
@@ -360,6 +354,58 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             s.penalties_mean,
             top.join(", ")
         );
+    }
+}
+
+/// Runs `coach eval`. Everything that can be refused (the logs, the cards) is read before the
+/// first match.
+pub fn run(args: &EvalArgs) -> Result<()> {
+    if args.opponents.is_empty() {
+        bail!("name at least one opponent");
+    }
+    let mut runs = prepare(args)?;
+    let total = u64::from(args.matches) * args.opponents.len() as u64 * runs.len() as u64;
+    let bar = if args.json { ProgressBar::hidden() } else { ProgressBar::new(total) };
+    bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} matches, {elapsed} elapsed, eta {eta}")?);
+    for run in &mut runs {
+        for opponent in &args.opponents {
+            let outcomes = play_against(&run.spec, opponent, args.matches, args.seed, args.half_secs, &bar);
+            run.results.push((summarize(&opponent.to_string(), &outcomes), outcomes));
+        }
+    }
+    bar.finish_and_clear();
+    let command = report::command_line();
+    let facts = RunFacts { command: &command, matches: args.matches, half_secs: args.half_secs, seed: args.seed };
+    let mut written = match &args.out {
+        Some(dir) => outputs::write_outputs(dir, &facts, &runs, args.report)?,
+        None => Vec::new(),
+    };
+    if args.update_card {
+        for run in &runs {
+            if let Some(path) = &run.card_path {
+                card::update_card(path, card::evaluation_json(&facts, &run.spec.to_string(), &run.results)?)?;
+                written.push(path.clone());
+            }
+        }
+    }
+    if args.json {
+        for run in &runs {
+            for (s, _) in &run.results {
+                let mut v = serde_json::to_value(s)?;
+                v["policy"] = Value::String(run.spec.to_string());
+                println!("{}", serde_json::to_string(&v)?);
+            }
+        }
+        for path in &written {
+            eprintln!("wrote {}", path.display());
+        }
+        return Ok(());
+    }
+    for (i, run) in runs.iter().enumerate() {
+        if i > 0 {
+            println!();
+        }
+        print_table(args, run);
     }
     for path in &written {
         println!("wrote {}", path.display());
@@ -427,5 +473,22 @@ mod tests {
         assert_eq!(a[0].formation_frames[usize::from("DAA".parse::<Formation>().unwrap().index())], frames);
         let top = top_formations(&a, 3);
         assert_eq!(top, vec![("DAA".to_string(), 1.0)]);
+    }
+
+    #[test]
+    fn every_policy_gets_its_own_name() {
+        let specs: Vec<TeamSpec> =
+            ["formation:DAA", "balanced", "formation:DAA", "ball-coach"].iter().map(|s| s.parse().unwrap()).collect();
+        assert_eq!(policy_names(&specs), ["formation-DAA", "balanced", "formation-DAA-2", "ball-coach"]);
+    }
+
+    #[test]
+    fn logs_go_to_their_policies_in_order() {
+        let p = |s: &str| PathBuf::from(s);
+        assert_eq!(pair_logs(1, &[p("a"), p("b")]).unwrap(), vec![vec![p("a"), p("b")]]);
+        assert_eq!(pair_logs(2, &[]).unwrap(), vec![Vec::<PathBuf>::new(), Vec::new()]);
+        assert_eq!(pair_logs(2, &[p("a"), p("")]).unwrap(), vec![vec![p("a")], Vec::new()]);
+        let err = pair_logs(2, &[p("a")]).unwrap_err().to_string();
+        assert!(err.contains("1 --log entries for 2 policies"), "{err}");
     }
 }

@@ -1,7 +1,8 @@
-//! `coach eval` end to end, with short matches: `--out` writes every match and the figures,
-//! `--log` adds learning curves, `--report` writes `results.md` beside the paper's numbers,
-//! `--update-card` fills a model card's `"evaluation"` and keeps the rest; bad requests are
-//! refused before any match is played.
+//! `coach eval` end to end, with short matches: `--out` writes every match and each policy's
+//! figures under its name, `--log` adds learning curves, `--report` writes the one `results.md`
+//! beside the paper's numbers, for one policy or several in one run, `--update-card` fills each
+//! model card's `"evaluation"` and keeps the rest, `--json` prints one object per (policy,
+//! opponent), the same seed gives the same report; bad requests are refused before any match.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -86,25 +87,26 @@ fn eval_out_with_report_and_logs_writes_the_figures_and_the_report() {
     ]));
     assert!(text.contains("wrote") && text.contains("results.md"), "{text}");
     for name in ["action-distribution", "penalties-goals", "learning-curves"] {
-        assert_nonempty(&out.join(format!("{name}.png")));
-        assert_nonempty(&out.join(format!("{name}.svg")));
+        assert_nonempty(&out.join(format!("{name}-formation-DAA.png")));
+        assert_nonempty(&out.join(format!("{name}-formation-DAA.svg")));
     }
     let eval: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("eval.json")).unwrap()).unwrap();
-    assert_eq!(eval["opponents"].as_array().unwrap().len(), 2);
+    assert_eq!(eval["policies"][0]["policy"], "formation:DAA");
+    assert_eq!(eval["policies"][0]["opponents"].as_array().unwrap().len(), 2);
     let report = std::fs::read_to_string(out.join("results.md")).unwrap();
     for needle in [
-        "# Evaluation of `formation:DAA`",
+        "# Results: `formation:DAA` against the paper's opponents",
         "--half-secs 5",
-        "- matches: 2 against each opponent, 2 halves of 5 s",
-        "| balanced | **this policy**, 2 matches |",
-        "| ball-coach | **this policy**, 2 matches |",
+        "Each policy played 2 full matches (2 halves of 5 s)",
+        "| balanced | **formation-DAA**, 2 matches |",
+        "| ball-coach | **formation-DAA**, 2 matches |",
         "| | paper DDQN, FIRASim, v balanced (GDA) | 4.27 (1.52) × 1.82 (1.44) |",
-        "| | paper DDPG, FIRASim, v LARC 2019 5th place | 3.38 (1.40) × 2.48 (1.27) | 14/9/7 |",
+        "| | paper DDPG, FIRASim, v LARC 2019 5th place | 3.38 (1.40) × 2.48 (1.27) | 14–9–7 |",
         "not ours",
-        "![Action distribution](action-distribution.png)",
-        "![Penalties and goal difference](penalties-goals.png)",
-        "![Learning curves](learning-curves.png)",
+        "![Action distribution](action-distribution-formation-DAA.png)",
+        "![Penalties and goal difference](penalties-goals-formation-DAA.png)",
+        "![Learning curves](learning-curves-formation-DAA.png)",
         "No model card",
     ] {
         assert!(report.contains(needle), "missing {needle:?} in\n{report}");
@@ -136,9 +138,10 @@ fn eval_update_card_fills_the_evaluation_and_keeps_the_other_fields() {
     assert_eq!(after["evaluation"]["matches"], 2);
     assert_eq!(after["evaluation"]["opponents"][0]["opponent"], "balanced");
     assert_eq!(after["evaluation"]["opponents"][0]["matches"], 2);
-    assert!(out.join("eval-m.json").is_file() && out.join("action-distribution-m.png").is_file());
-    let report = std::fs::read_to_string(out.join("results-m.md")).unwrap();
-    assert!(report.contains("paper DDQN (same algorithm)"), "{report}");
+    assert!(out.join("eval.json").is_file() && out.join("action-distribution-m.png").is_file());
+    let report = std::fs::read_to_string(out.join("results.md")).unwrap();
+    assert!(report.contains("| | paper DDQN, FIRASim, v balanced (GDA)"), "{report}");
+    assert!(!report.contains("| | paper DDPG"), "a DDQN card is shown beside the paper's DDQN only: {report}");
     assert!(report.contains("- episodes: 7") && report.contains("- command: `coach train ddqn`"), "{report}");
 }
 
@@ -152,6 +155,9 @@ fn eval_refuses_bad_requests_before_any_match() {
     assert!(err.contains("--out"), "{err}");
     let err = stderr(&coach(&[&base[..], &["--update-card"]].concat()), 1);
     assert!(err.contains("--update-card needs an onnx:PATH policy"), "{err}");
+    let two = ["eval", "--policy", "formation:DAA,balanced", "--matches", "2", "--half-secs", "5", "--out", out_arg];
+    let err = stderr(&coach(&[&two[..], &["--log", "a.train.jsonl"]].concat()), 2);
+    assert!(err.contains("1 --log entries for 2 policies"), "{err}");
     let log = dir.join("bad.train.jsonl");
     write_log(&log, 3);
     let mut text = std::fs::read_to_string(&log).unwrap();
@@ -160,4 +166,117 @@ fn eval_refuses_bad_requests_before_any_match() {
     let err = stderr(&coach(&[&base[..], &["--out", out_arg, "--log", log.to_str().unwrap()]].concat()), 1);
     assert!(err.contains("bad.train.jsonl line 4"), "{err}");
     assert!(!out.exists(), "nothing is written for a refused request");
+}
+
+/// Two seeded random models, each with its card and its log, in `dir`; returns their specs.
+fn two_models(dir: &Path) -> [String; 2] {
+    ["ddqn", "ddpg"].map(|name| {
+        let model = dir.join(format!("{name}.onnx"));
+        let mapping = if name == "ddqn" { "q" } else { "ddpg" };
+        stdout(&coach(&["model", "random", "--mapping", mapping, "--seed", "3", "-o", model.to_str().unwrap()]));
+        let card = serde_json::json!({
+            "name": name,
+            "algorithm": name,
+            "training": { "episodes": 40, "wall_seconds": 90.0, "decisions_per_sec": 123.4, "command": format!("coach train {name}") },
+            "evaluation": null,
+        });
+        std::fs::write(dir.join(format!("{name}.json")), serde_json::to_string_pretty(&card).unwrap()).unwrap();
+        write_log(&dir.join(format!("{name}.train.jsonl")), 30);
+        format!("onnx:{}", model.display())
+    })
+}
+
+fn eval_two(dir: &Path, models: &[String; 2], out: &Path, extra: &[&str]) -> Output {
+    let logs = format!("{0}/ddqn.train.jsonl,{0}/ddpg.train.jsonl", dir.display());
+    let base = [
+        "eval",
+        "--policy",
+        &models[0],
+        "--policy",
+        &models[1],
+        "--opponents",
+        "balanced,ball-coach",
+        "--matches",
+        "2",
+        "--half-secs",
+        "10",
+        "--seed",
+        "77",
+        "--out",
+        out.to_str().unwrap(),
+        "--report",
+        "--log",
+        &logs,
+    ];
+    coach(&[&base[..], extra].concat())
+}
+
+#[test]
+fn two_policies_share_one_report_with_both_tables_and_their_figures() {
+    let dir = dir("two");
+    let models = two_models(&dir);
+    let out = dir.join("out");
+    let json = stdout(&eval_two(&dir, &models, &out, &["--json", "--update-card"]));
+    let lines: Vec<serde_json::Value> = json.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let pairs: Vec<(&str, &str)> =
+        lines.iter().map(|v| (v["policy"].as_str().unwrap(), v["opponent"].as_str().unwrap())).collect();
+    let expected: Vec<(&str, &str)> =
+        models.iter().flat_map(|m| [(m.as_str(), "balanced"), (m.as_str(), "ball-coach")]).collect();
+    assert_eq!(pairs, expected, "one object per (policy, opponent), in order");
+    assert!(lines.iter().all(|v| v["matches"] == 2 && v.get("team_mean").is_some()), "{json}");
+    let report = std::fs::read_to_string(out.join("results.md")).unwrap();
+    for name in ["ddqn", "ddpg"] {
+        for needle in [
+            format!("## {name}: `onnx:"),
+            format!("| balanced | **{name}**, 2 matches |"),
+            format!("| ball-coach | **{name}**, 2 matches |"),
+            format!("| {name} | "),
+            format!("- command: `coach train {name}`"),
+        ] {
+            assert!(report.contains(&needle), "missing {needle:?} in\n{report}");
+        }
+    }
+    for needle in [
+        "| | paper DDQN, FIRASim, v balanced (GDA) | 4.27 (1.52) × 1.82 (1.44) |",
+        "| | paper DDPG, FIRASim, v balanced (GDA) | 6.10 (1.86) × 1.62 (1.12) |",
+        "- wall time: 90 s (1.5 min)",
+        "- decisions/s: 123.4",
+        "![Learning curves of every model](learning-curves.png)",
+    ] {
+        assert!(report.contains(needle), "missing {needle:?} in\n{report}");
+    }
+    let links: Vec<&str> = report.split("](").skip(1).filter_map(|rest| rest.split(')').next()).collect();
+    assert_eq!(links.len(), 2 * 3 * 2 + 2, "three figures a model and the shared curves, PNG and SVG: {links:?}");
+    for link in links {
+        assert_nonempty(&out.join(link));
+    }
+    let eval: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("eval.json")).unwrap()).unwrap();
+    assert_eq!(eval["policies"].as_array().unwrap().len(), 2);
+    assert_eq!(eval["policies"][1]["name"], "ddpg");
+    for (name, model) in ["ddqn", "ddpg"].iter().zip(&models) {
+        let card: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join(format!("{name}.json"))).unwrap()).unwrap();
+        assert_eq!(card["evaluation"]["policy"], model.as_str());
+        assert_eq!(card["evaluation"]["seed"], 77);
+        assert_eq!(card["training"]["episodes"], 40, "the rest of the card is kept");
+        let ours = &lines[if *name == "ddqn" { 0 } else { 2 }];
+        assert_eq!(card["evaluation"]["opponents"][0]["team_mean"], ours["team_mean"], "the card is from the same run");
+    }
+}
+
+#[test]
+fn the_same_seed_gives_the_same_report() {
+    let dir = dir("same-seed");
+    let models = two_models(&dir);
+    let (first, second) = (dir.join("first"), dir.join("second"));
+    stdout(&eval_two(&dir, &models, &first, &[]));
+    stdout(&eval_two(&dir, &models, &second, &[]));
+    let read = |out: &Path| {
+        let text = std::fs::read_to_string(out.join("results.md")).unwrap();
+        text.replace(out.to_str().unwrap(), "OUT")
+    };
+    let (a, b) = (read(&first), read(&second));
+    assert!(a.contains("**ddqn**, 2 matches"), "{a}");
+    assert_eq!(a, b);
 }

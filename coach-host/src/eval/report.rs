@@ -1,88 +1,53 @@
-//! The results report of `coach eval --report`: a markdown file with the command line, the
-//! environment (no dates, so the same run writes the same file), the paper-style table beside the
-//! Coach-RL paper's own FIRASim numbers, the figures and the training summary from the model card;
-//! and the `"evaluation"` field `--update-card` writes into that card.
+//! The results report of `coach eval --report`: one markdown file, `results.md`, for every policy
+//! of the run. It opens with what was compared and the exact command that made it, then the
+//! issue's targets met or not for each model, then per model the table in the paper's form
+//! beside the Coach-RL paper's own FIRASim rows ([`super::paper`]), its figures and the training
+//! facts from its model card. It holds no dates or timings, so the same run writes the same file.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
-use serde_json::{Value, json};
+use serde_json::Value;
 
+use super::paper::{PAPER_MATCHES, PaperRow, paper_rows};
+use super::targets::{BALL_COACH_WIN_LOSS, Target, Verdict};
 use super::{MatchOutcome, OpponentSummary, top_formations};
-use crate::train::run::write_json_atomically;
+use crate::eval::card::{RunFacts, training_facts};
 
-/// One row of the paper's results tables (FIRASim, 30 matches each, mean (std) goals a match).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PaperRow {
-    /// `"DDQN"` or `"DDPG"`.
-    pub algorithm: &'static str,
-    /// Our name of the comparable opponent (`coach eval --opponents`).
-    pub opponent: &'static str,
-    /// The paper's name of it.
-    pub paper_opponent: &'static str,
-    /// Mean and standard deviation of the policy's goals.
-    pub team: (f64, f64),
-    /// Mean and standard deviation of the opponent's goals.
-    pub opp: (f64, f64),
-    /// Matches won and lost, where the paper gives them.
-    pub won_lost: Option<(u32, u32)>,
+/// One figure as written: its title and its files (the first `.png` is shown, the `.svg` linked).
+pub type FigureFiles = (String, Vec<PathBuf>);
+
+/// What the report says about one policy.
+#[derive(Clone, Copy, Debug)]
+pub struct ModelReport<'a> {
+    /// The policy, as named on the command line.
+    pub policy: &'a str,
+    /// Its short name, the one its files carry.
+    pub name: &'a str,
+    /// The summary and the matches against each opponent, in the order played.
+    pub results: &'a [(OpponentSummary, Vec<MatchOutcome>)],
+    /// Its figures.
+    pub figures: &'a [FigureFiles],
+    /// The model card beside the policy, if there is one.
+    pub card: Option<&'a Value>,
 }
 
-const fn row(
-    algorithm: &'static str,
-    opponent: &'static str,
-    paper: &'static str,
-    t: (f64, f64),
-    o: (f64, f64),
-) -> PaperRow {
-    PaperRow { algorithm, opponent, paper_opponent: paper, team: t, opp: o, won_lost: None }
-}
-
-/// Matches behind each of the paper's rows.
-pub const PAPER_MATCHES: u32 = 30;
-
-/// The paper's results (shared/reference/vsss.md, "Results, 30 matches each"): Table I against
-/// the fixed formations, Table II against the LARC 2019 team, which picked formations from the
-/// ball's position with the same skills (our `ball-coach`).
-pub const PAPER_RESULTS: [PaperRow; 8] = [
-    row("DDQN", "heavily-offensive", "heavily aggressive (AAA)", (2.55, 2.07), (4.17, 2.16)),
-    row("DDQN", "offensive", "aggressive (GAA)", (2.03, 1.29), (2.75, 1.77)),
-    row("DDQN", "balanced", "balanced (GDA)", (4.27, 1.52), (1.82, 1.44)),
-    row("DDPG", "heavily-offensive", "heavily aggressive (AAA)", (3.41, 1.84), (3.41, 1.88)),
-    row("DDPG", "offensive", "aggressive (GAA)", (2.62, 1.34), (3.06, 1.52)),
-    row("DDPG", "balanced", "balanced (GDA)", (6.10, 1.86), (1.62, 1.12)),
-    row("DDQN", "ball-coach", "LARC 2019 5th place", (2.51, 1.69), (2.89, 1.39)),
-    PaperRow {
-        won_lost: Some((14, 7)),
-        ..row("DDPG", "ball-coach", "LARC 2019 5th place", (3.38, 1.40), (2.48, 1.27))
-    },
-];
-
-/// The paper's rows comparable with matches against `opponent` (our name): DDQN, then DDPG.
-pub fn paper_rows(opponent: &str) -> Vec<&'static PaperRow> {
-    PAPER_RESULTS.iter().filter(|r| r.opponent == opponent).collect()
+impl ModelReport<'_> {
+    /// The card's algorithm in capitals (`DDQN`, `DDPG`), if the card names one.
+    fn algorithm(&self) -> Option<String> {
+        self.card.and_then(|c| c["algorithm"].as_str()).map(str::to_uppercase)
+    }
 }
 
 /// Everything a report says.
 #[derive(Clone, Copy, Debug)]
 pub struct ReportInput<'a> {
-    /// The policy evaluated, as named on the command line.
-    pub policy: &'a str,
-    /// The command line that ran the evaluation.
-    pub command: &'a str,
-    /// Matches against each opponent.
-    pub matches: u32,
-    /// Length of each half in seconds.
-    pub half_secs: f32,
-    /// Seed of the first match against each opponent.
-    pub seed: u64,
-    /// The summary and the matches against each opponent, in the order played.
-    pub results: &'a [(OpponentSummary, Vec<MatchOutcome>)],
-    /// The figures written, each as (title, files): the first `.png` is shown, the `.svg` linked.
-    pub figures: &'a [(String, Vec<PathBuf>)],
-    /// The model card beside the policy, if there is one.
-    pub card: Option<&'a Value>,
+    /// How the run was made.
+    pub run: RunFacts<'a>,
+    /// The policies, in the order of the command line.
+    pub models: &'a [ModelReport<'a>],
+    /// Figures of the whole run (all learning curves in one), if any.
+    pub figures: &'a [FigureFiles],
 }
 
 /// The command line of this process, each argument shell-quoted where it needs it.
@@ -95,6 +60,12 @@ fn shell_quote(arg: &str) -> String {
     if plain { arg.to_string() } else { format!("'{}'", arg.replace('\'', r"'\''")) }
 }
 
+/// The command with its program replaced by `cargo run --release -p coach-host --`.
+fn cargo_form(command: &str) -> Option<String> {
+    let (program, rest) = command.split_once(' ')?;
+    (!program.starts_with('\'')).then(|| format!("cargo run --release -p coach-host -- {rest}"))
+}
+
 fn ratio(r: Option<f64>) -> String {
     r.map_or_else(|| "∞".to_string(), |r| format!("{r:.2}"))
 }
@@ -104,9 +75,23 @@ fn link(path: &Path) -> String {
     path.file_name().map_or_else(String::new, |n| n.to_string_lossy().replace(' ', "%20"))
 }
 
-fn our_row(s: &OpponentSummary) -> String {
+fn verdict(s: &OpponentSummary) -> Option<Verdict> {
+    Target::for_opponent(&s.opponent)?.check(s.team_mean - s.opp_mean, Some((s.wins, s.losses)))
+}
+
+fn paper_verdict(r: &PaperRow) -> Option<Verdict> {
+    Target::for_opponent(r.opponent)?.check(r.team.0 - r.opp.0, r.won_lost)
+}
+
+fn top_text(outcomes: &[MatchOutcome], count: usize) -> String {
+    let top: Vec<String> =
+        top_formations(outcomes, count).iter().map(|(f, p)| format!("{f} {:.0}%", p * 100.0)).collect();
+    if top.is_empty() { "—".to_string() } else { top.join(", ") }
+}
+
+fn our_row(name: &str, s: &OpponentSummary, outcomes: &[MatchOutcome]) -> String {
     format!(
-        "| {} | **this policy**, {} matches | {:.2} ({:.2}) × {:.2} ({:.2}) | {}/{}/{} | {} | {:.2} |",
+        "| {} | **{name}**, {} matches | {:.2} ({:.2}) × {:.2} ({:.2}) | {}–{}–{} | {} | {:.2} | {} | {} |",
         s.opponent,
         s.matches,
         s.team_mean,
@@ -116,123 +101,85 @@ fn our_row(s: &OpponentSummary) -> String {
         s.wins,
         s.draws,
         s.losses,
-        ratio(s.win_loss_ratio),
-        s.penalties_mean
+        if s.wins + s.losses == 0 { "—".to_string() } else { ratio(s.win_loss_ratio) },
+        s.penalties_mean,
+        top_text(outcomes, 3),
+        verdict(s).map_or_else(|| "—".to_string(), |v| v.to_string()),
     )
 }
 
-fn paper_row(r: &PaperRow, same_algorithm: bool) -> String {
+fn paper_row(r: &PaperRow) -> String {
     let (wdl, wl) = match r.won_lost {
-        Some((w, l)) => {
-            (format!("{w}/{}/{l}", PAPER_MATCHES - w - l), ratio((l > 0).then(|| f64::from(w) / f64::from(l))))
-        }
+        Some((w, l)) => (format!("{w}–{}–{l}", PAPER_MATCHES - w - l), ratio(r.win_loss_ratio())),
         None => ("—".to_string(), "—".to_string()),
     };
     format!(
-        "| | paper {}{}, FIRASim, v {} | {:.2} ({:.2}) × {:.2} ({:.2}) | {wdl} | {wl} | — |",
+        "| | paper {}, FIRASim, v {} | {:.2} ({:.2}) × {:.2} ({:.2}) | {wdl} | {wl} | — | — | {} |",
         r.algorithm,
-        if same_algorithm { " (same algorithm)" } else { "" },
         r.paper_opponent,
         r.team.0,
         r.team.1,
         r.opp.0,
-        r.opp.1
+        r.opp.1,
+        paper_verdict(r).map_or_else(|| "—".to_string(), |v| v.to_string()),
     )
 }
 
-fn training_section(out: &mut String, card: Option<&Value>) {
-    let _ = writeln!(out, "## Training\n");
-    let Some(card) = card else {
-        let _ =
-            writeln!(out, "No model card: the policy is not a trained `onnx:PATH` model with `PATH.json` beside it.");
-        return;
-    };
-    let t = &card["training"];
-    let text = |v: &Value| match v {
-        Value::Null => "—".to_string(),
-        Value::String(s) => s.clone(),
-        Value::Number(n) if n.is_f64() => n.as_f64().map_or_else(|| n.to_string(), |x| format!("{x:.1}")),
-        other => other.to_string(),
-    };
-    let fields = [
-        ("algorithm", &card["algorithm"]),
-        ("network (layer widths)", &card["network"]["dims"]),
-        ("parameters", &card["network"]["parameters"]),
-        ("episodes", &t["episodes"]),
-        ("decisions", &t["decisions"]),
-        ("gradient steps", &t["gradient_steps"]),
-        ("wall seconds", &t["wall_seconds"]),
-        ("seed", &t["seed"]),
-        ("training opponents", &t["config"]["opponents"]),
-        ("half length in training, s", &t["config"]["env"]["half_secs"]),
-        ("git commit", &t["git_commit"]),
-        ("log", &t["log"]),
-    ];
-    let _ = writeln!(out, "From the model card:\n");
-    for (name, value) in fields {
-        let _ = writeln!(out, "- {name}: {}", text(value));
+fn intro(out: &mut String, input: &ReportInput<'_>) {
+    let run = &input.run;
+    let names: Vec<String> = input.models.iter().map(|m| format!("`{}`", m.policy)).collect();
+    let last_seed = run.seed + u64::from(run.matches) - 1;
+    let _ = writeln!(out, "# Results: {} against the paper's opponents\n", names.join(" and "));
+    let _ = writeln!(
+        out,
+        "Each policy played {} full matches (2 halves of {} s) against each opponent with frozen weights,",
+        run.matches, run.half_secs
+    );
+    let _ = writeln!(out, "in coach-rl's own simulator (rapier2d physics and its referee, not FIRASim). Beside each");
+    let _ = writeln!(out, "of our rows are the Coach-RL paper's rows for the same opponent: those are the paper's");
+    let _ = writeln!(out, "FIRASim numbers, **not ours**, and were not reproduced here.\n");
+    let _ = writeln!(out, "## How to reproduce\n");
+    let _ = writeln!(out, "```\n{}\n```\n", run.command);
+    if let Some(cargo) = cargo_form(run.command) {
+        let _ = writeln!(out, "From a checkout, `{cargo}` runs the same.\n");
     }
-    let _ = writeln!(out, "- command: `{}`", text(&t["command"]));
+    let _ = writeln!(out, "The file holds no dates or timings: the same command writes the same file.\n");
+    let opponents: Vec<&str> =
+        input.models.first().map(|m| m.results.iter().map(|(s, _)| s.opponent.as_str()).collect()).unwrap_or_default();
+    let _ = writeln!(out, "- opponents: {}", opponents.join(", "));
+    let _ = writeln!(
+        out,
+        "- seeds: {}..={last_seed} against each opponent, the same for every policy (match i uses seed {} + i)",
+        run.seed, run.seed
+    );
+    let _ = writeln!(out, "- colours: each policy plays yellow in even matches and blue in odd ones\n");
 }
 
-/// The report as markdown.
-pub fn render(input: &ReportInput<'_>) -> String {
-    let mut out = String::new();
-    let algorithm = input.card.and_then(|c| c["algorithm"].as_str()).map(str::to_uppercase);
-    let last_seed = input.seed + u64::from(input.matches) - 1;
-    let _ = writeln!(out, "# Evaluation of `{}`\n", input.policy);
-    let _ = writeln!(out, "Made by `{}`\n", input.command);
-    let _ = writeln!(out, "## Environment\n");
-    let _ = writeln!(out, "- simulator: coach-rl's own (rapier2d physics, its referee), not FIRASim");
-    let _ = writeln!(out, "- matches: {} against each opponent, 2 halves of {} s", input.matches, input.half_secs);
-    let _ = writeln!(
-        out,
-        "- seeds: {}..={last_seed} against each opponent (match i uses seed {} + i)",
-        input.seed, input.seed
-    );
-    let _ = writeln!(out, "- colours: the policy plays yellow in even matches and blue in odd ones");
-    let names: Vec<&str> = input.results.iter().map(|(s, _)| s.opponent.as_str()).collect();
-    let _ = writeln!(out, "- opponents: {}\n", names.join(", "));
-    let _ = writeln!(out, "## Results\n");
-    let _ = writeln!(
-        out,
-        "Goals a match, mean (std), policy × opponent; W/D/L from the policy's side; penalties committed by"
-    );
-    let _ = writeln!(out, "the policy per match.\n");
-    let _ = writeln!(out, "| opponent | who | team × opponent | W/D/L | W/L | penalties/match |");
-    let _ = writeln!(out, "|---|---|---|---|---|---|");
-    for (s, _) in input.results {
-        let _ = writeln!(out, "{}", our_row(s));
-        for r in paper_rows(&s.opponent) {
-            let _ = writeln!(out, "{}", paper_row(r, algorithm.as_deref() == Some(r.algorithm)));
-        }
+fn targets_section(out: &mut String, input: &ReportInput<'_>) {
+    let _ = writeln!(out, "## Targets\n");
+    let _ =
+        writeln!(out, "Issue #7 asks each model for a mean goal difference above 0 against every fixed formation and");
+    let _ = writeln!(out, "a win/loss ratio of at least {BALL_COACH_WIN_LOSS:.1} against the ball-position coach.\n");
+    let Some(first) = input.models.first() else { return };
+    let opponents: Vec<&str> = first.results.iter().map(|(s, _)| s.opponent.as_str()).collect();
+    let _ = writeln!(out, "| model | {} | targets met |", opponents.join(" | "));
+    let _ = writeln!(out, "|---|{}---|", "---|".repeat(opponents.len()));
+    for m in input.models {
+        let verdicts: Vec<Option<Verdict>> = m.results.iter().map(|(s, _)| verdict(s)).collect();
+        let cells: Vec<String> =
+            verdicts.iter().map(|v| v.map_or_else(|| "no target".to_string(), |v| v.short())).collect();
+        let set = verdicts.iter().flatten().count();
+        let met = verdicts.iter().flatten().filter(|v| v.met).count();
+        let _ = writeln!(out, "| {} | {} | {met} of {set} |", m.name, cells.join(" | "));
     }
     let _ = writeln!(out);
-    let _ = writeln!(
-        out,
-        "Rows marked \"paper\" are the Coach-RL paper's results, {PAPER_MATCHES} matches each in FIRASim with its"
-    );
-    let _ =
-        writeln!(out, "own robots and referee: **they are not ours** and were not reproduced here. The paper gives");
-    let _ = writeln!(
-        out,
-        "won/lost only for DDPG against the LARC team and no penalty counts. Its LARC 2019 team used the"
-    );
-    let _ = writeln!(
-        out,
-        "same role skills with a coach that picks the formation from the ball's position, our `ball-coach`.\n"
-    );
-    let _ = writeln!(out, "Formations the policy played most (share of its frames):\n");
-    for (s, outcomes) in input.results {
-        let top: Vec<String> =
-            top_formations(outcomes, 5).iter().map(|(f, p)| format!("{f} {:.0}%", p * 100.0)).collect();
-        let _ = writeln!(out, "- v {}: {}", s.opponent, if top.is_empty() { "—".to_string() } else { top.join(", ") });
-    }
-    let _ = writeln!(out, "\n## Figures\n");
-    if input.figures.iter().all(|(_, files)| files.is_empty()) {
+}
+
+fn figures_list(out: &mut String, figures: &[FigureFiles]) {
+    if figures.iter().all(|(_, files)| files.is_empty()) {
         let _ = writeln!(out, "None (no data).\n");
     }
-    for (title, files) in input.figures {
+    for (title, files) in figures {
         let png = files.iter().find(|f| f.extension().is_some_and(|e| e == "png"));
         let svg = files.iter().find(|f| f.extension().is_some_and(|e| e == "svg"));
         if let Some(png) = png {
@@ -242,54 +189,76 @@ pub fn render(input: &ReportInput<'_>) -> String {
             let _ = writeln!(out, "{title}: [SVG]({})\n", link(svg));
         }
     }
-    training_section(&mut out, input.card);
+}
+
+fn model_section(out: &mut String, m: &ModelReport<'_>) {
+    let algorithm = m.algorithm();
+    let _ = writeln!(out, "## {}: `{}`\n", m.name, m.policy);
+    let _ = writeln!(
+        out,
+        "Goals a match, mean (std), {} × opponent; W–D–L and W/L from {}'s side; penalties committed by",
+        m.name, m.name
+    );
+    let _ = writeln!(out, "{} per match; its three most played formations (share of its frames).\n", m.name);
+    let _ =
+        writeln!(out, "| opponent | who | team × opponent | W–D–L | W/L | penalties/match | top formations | target |");
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|");
+    let known = algorithm.as_deref().filter(|a| paper_rows("balanced").iter().any(|r| r.algorithm == *a));
+    for (s, outcomes) in m.results {
+        let _ = writeln!(out, "{}", our_row(m.name, s, outcomes));
+        for r in paper_rows(&s.opponent).into_iter().filter(|r| known.is_none_or(|a| r.algorithm == a)) {
+            let _ = writeln!(out, "{}", paper_row(r));
+        }
+    }
+    let _ = writeln!(out);
+    let _ = writeln!(out, "### Figures of {}\n", m.name);
+    figures_list(out, m.figures);
+    let _ = writeln!(out, "### Training of {}\n", m.name);
+    match m.card {
+        Some(card) => {
+            let _ = writeln!(out, "From its model card:\n");
+            for (what, value) in training_facts(card) {
+                let _ = writeln!(out, "- {what}: {value}");
+            }
+            let _ = writeln!(out);
+        }
+        None => {
+            let _ = writeln!(
+                out,
+                "No model card: the policy is not a trained `onnx:PATH` model with `PATH.json` beside it.\n"
+            );
+        }
+    }
+}
+
+/// The report as markdown.
+pub fn render(input: &ReportInput<'_>) -> String {
+    let mut out = String::new();
+    intro(&mut out, input);
+    targets_section(&mut out, input);
+    for m in input.models {
+        model_section(&mut out, m);
+    }
+    if input.figures.iter().any(|(_, files)| !files.is_empty()) {
+        let _ = writeln!(out, "## Figures of the whole run\n");
+        figures_list(&mut out, input.figures);
+    }
+    let _ = writeln!(out, "## About the paper's rows\n");
+    let _ = writeln!(
+        out,
+        "Rows marked \"paper\" are the Coach-RL paper's results, {PAPER_MATCHES} matches each in FIRASim with its"
+    );
+    let _ = writeln!(out, "own robots and referee (a model with a card is shown beside the paper's rows for its own");
+    let _ = writeln!(out, "algorithm). The paper gives won/lost only for DDPG against the LARC team and no penalty");
+    let _ = writeln!(out, "counts. Its LARC 2019 team used the same role skills with a coach that picks the formation");
+    let _ = writeln!(out, "from the ball's position, our `ball-coach`.");
     out
-}
-
-/// The `"evaluation"` field of a model card: the environment and each opponent's summary with its
-/// most played formations.
-pub fn evaluation_json(input: &ReportInput<'_>) -> Result<Value> {
-    let opponents = input
-        .results
-        .iter()
-        .map(|(s, outcomes)| {
-            let mut v = serde_json::to_value(s)?;
-            let top: Vec<Value> =
-                top_formations(outcomes, 5).into_iter().map(|(f, p)| json!({ "formation": f, "share": p })).collect();
-            v["top_formations"] = Value::Array(top);
-            Ok(v)
-        })
-        .collect::<Result<Vec<_>>>()?;
-    Ok(json!({
-        "policy": input.policy,
-        "command": input.command,
-        "simulator": "coach-rl",
-        "matches": input.matches,
-        "half_secs": input.half_secs,
-        "seed": input.seed,
-        "colours": "policy yellow in even matches, blue in odd ones",
-        "opponents": opponents,
-    }))
-}
-
-/// Reads a model card as JSON.
-pub fn read_card(path: &Path) -> Result<Value> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading the model card {}", path.display()))?;
-    let card: Value = serde_json::from_str(&text).with_context(|| format!("{} is not valid JSON", path.display()))?;
-    anyhow::ensure!(card.is_object(), "the model card {} is not a JSON object", path.display());
-    Ok(card)
-}
-
-/// Replaces the card's `"evaluation"` field with `evaluation`, keeping every other field: reads
-/// the card again, changes that one field and writes it through a temporary file and a rename.
-pub fn update_card(path: &Path, evaluation: Value) -> Result<()> {
-    let mut card = read_card(path)?;
-    card["evaluation"] = evaluation;
-    write_json_atomically(path, &card)
 }
 
 #[cfg(test)]
 mod tests {
+    use serde_json::json;
+
     use super::*;
     use crate::eval::summarize;
 
@@ -316,74 +285,63 @@ mod tests {
             .collect()
     }
 
-    fn input<'a>(results: &'a [(OpponentSummary, Vec<MatchOutcome>)], card: Option<&'a Value>) -> ReportInput<'a> {
-        ReportInput {
-            policy: "onnx:models/ddqn.onnx",
-            command: "coach eval --policy onnx:models/ddqn.onnx --report",
-            matches: 3,
-            half_secs: 5.0,
-            seed: 40,
-            results,
-            figures: &[],
-            card,
-        }
-    }
+    const RUN: RunFacts<'static> = RunFacts {
+        command: "./target/release/coach eval --policy onnx:models/ddqn.onnx,formation:DAA --report",
+        matches: 3,
+        half_secs: 5.0,
+        seed: 40,
+    };
 
     #[test]
-    fn the_report_has_our_rows_beside_the_papers() {
-        let results = results();
+    fn the_report_has_each_models_rows_beside_the_papers_and_the_targets() {
+        let (a, b) = (results(), results());
         let card = json!({ "algorithm": "ddqn", "training": { "episodes": 2000, "command": "coach train ddqn" } });
-        let figures = [("Action distribution".to_string(), vec![PathBuf::from("/x/action distribution.png")])];
-        let text = render(&ReportInput { figures: &figures, ..input(&results, Some(&card)) });
-        assert!(
-            text.contains(
-                "| balanced | **this policy**, 3 matches | 1.33 (1.53) × 1.33 (0.58) | 1/1/1 | 1.00 | 1.00 |"
-            ),
-            "{text}"
-        );
-        assert!(
-            text.contains(
-                "| | paper DDQN (same algorithm), FIRASim, v balanced (GDA) | 4.27 (1.52) × 1.82 (1.44) | — | — | — |"
-            ),
-            "{text}"
-        );
-        assert!(text.contains("| | paper DDPG, FIRASim, v balanced (GDA) | 6.10 (1.86) × 1.62 (1.12) |"), "{text}");
-        assert!(
-            text.contains(
-                "| | paper DDPG, FIRASim, v LARC 2019 5th place | 3.38 (1.40) × 2.48 (1.27) | 14/9/7 | 2.00 | — |"
-            ),
-            "{text}"
-        );
-        assert!(text.contains("| formation:DDA | **this policy**"), "{text}");
-        assert_eq!(text.matches("| | paper").count(), 4, "no paper rows for formation:DDA: {text}");
-        assert!(text.contains("they are not ours"));
-        assert!(text.contains("seeds: 40..=42"), "{text}");
-        assert!(text.contains("![Action distribution](action%20distribution.png)"), "{text}");
-        assert!(text.contains("- episodes: 2000") && text.contains("- command: `coach train ddqn`"), "{text}");
-        assert!(render(&input(&results, None)).contains("No model card"));
+        let figures = [("Action distribution".to_string(), vec![PathBuf::from("/x/action distribution-ddqn.png")])];
+        let models = [
+            ModelReport {
+                policy: "onnx:models/ddqn.onnx",
+                name: "ddqn",
+                results: &a,
+                figures: &figures,
+                card: Some(&card),
+            },
+            ModelReport { policy: "formation:DAA", name: "formation-DAA", results: &b, figures: &[], card: None },
+        ];
+        let text = render(&ReportInput { run: RUN, models: &models, figures: &[] });
+        for needle in [
+            "# Results: `onnx:models/ddqn.onnx` and `formation:DAA` against the paper's opponents",
+            "```\n./target/release/coach eval --policy onnx:models/ddqn.onnx,formation:DAA --report\n```",
+            "`cargo run --release -p coach-host -- eval --policy onnx:models/ddqn.onnx,formation:DAA --report`",
+            "- seeds: 40..=42 against each opponent, the same for every policy",
+            "| model | balanced | ball-coach | formation:DDA | targets met |",
+            "| ddqn | +0.00, **not met** | W/L 1.00, **not met** | +0.00, **not met** | 0 of 3 |",
+            "## ddqn: `onnx:models/ddqn.onnx`",
+            "| balanced | **ddqn**, 3 matches | 1.33 (1.53) × 1.33 (0.58) | 1–1–1 | 1.00 | 1.00 | ADA 100% | goal difference +0.00 ≤ 0: **not met** |",
+            "| | paper DDQN, FIRASim, v balanced (GDA) | 4.27 (1.52) × 1.82 (1.44) | — | — | — | — | goal difference +2.45 > 0: met |",
+            "| ball-coach | **formation-DAA**, 3 matches |",
+            "| | paper DDPG, FIRASim, v LARC 2019 5th place | 3.38 (1.40) × 2.48 (1.27) | 14–9–7 | 2.00 | — | — | W/L 2.00 ≥ 2.00: met |",
+            "![Action distribution](action%20distribution-ddqn.png)",
+            "- episodes: 2000",
+            "- command: `coach train ddqn`",
+            "No model card",
+            "not ours",
+        ] {
+            assert!(text.contains(needle), "missing {needle:?} in\n{text}");
+        }
+        let (ddqn, daa) = text.split_once("## formation-DAA").unwrap();
+        assert_eq!(ddqn.matches("| | paper DDPG").count(), 0, "a DDQN model is shown beside DDQN rows only");
+        assert_eq!(ddqn.matches("| | paper DDQN").count(), 2);
+        assert_eq!(daa.matches("| | paper").count(), 4, "no card: both algorithms, none for formation:DDA");
     }
 
     #[test]
-    fn updating_the_card_keeps_every_other_field() {
-        let dir = std::env::temp_dir().join(format!("coach-report-{}-card", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("m.json");
-        let card =
-            json!({ "name": "m", "network": { "dims": [168, 27] }, "training": { "seed": 3 }, "evaluation": null });
-        std::fs::write(&path, serde_json::to_string_pretty(&card).unwrap()).unwrap();
-        let results = results();
-        update_card(&path, evaluation_json(&input(&results, None)).unwrap()).unwrap();
-        let after = read_card(&path).unwrap();
-        for field in ["name", "network", "training"] {
-            assert_eq!(after[field], card[field], "{field}");
-        }
-        assert_eq!(after["evaluation"]["matches"], 3);
-        assert_eq!(after["evaluation"]["opponents"][1]["opponent"], "ball-coach");
-        assert_eq!(after["evaluation"]["opponents"][0]["top_formations"][0]["share"], 1.0);
-        assert!(!dir.join("m.json.tmp").exists());
-        std::fs::write(&path, "[1, 2]").unwrap();
-        assert!(update_card(&path, Value::Null).is_err());
-        let _ = std::fs::remove_dir_all(&dir);
+    fn a_row_without_wins_or_losses_has_no_win_loss_ratio() {
+        let drawn = [outcome(1, 1, 0), outcome(0, 0, 0)];
+        let row = our_row("m", &summarize("ball-coach", &drawn), &drawn);
+        assert!(row.contains("| 0–2–0 | — |"), "{row}");
+        assert!(row.contains("**not met**"), "no win is no ratio of two: {row}");
+        let won = [outcome(2, 1, 0)];
+        assert!(our_row("m", &summarize("ball-coach", &won), &won).contains("| 1–0–0 | ∞ |"));
     }
 
     #[test]
@@ -391,5 +349,7 @@ mod tests {
         assert_eq!(shell_quote("onnx:models/a.onnx"), "onnx:models/a.onnx");
         assert_eq!(shell_quote("a b"), "'a b'");
         assert_eq!(shell_quote("it's"), r"'it'\''s'");
+        assert_eq!(cargo_form("coach eval --x"), Some("cargo run --release -p coach-host -- eval --x".into()));
+        assert_eq!(cargo_form("'my coach' eval"), None);
     }
 }

@@ -1,0 +1,170 @@
+//! The model card's side of `coach eval`: reading a card (`PATH.json` beside an `onnx:PATH`
+//! model), the training facts the report quotes from it, and the `"evaluation"` field
+//! `--update-card` writes into it, every other field kept.
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use serde_json::{Value, json};
+
+use super::{MatchOutcome, OpponentSummary, top_formations};
+use crate::train::run::write_json_atomically;
+
+/// Reads a model card as JSON.
+pub fn read_card(path: &Path) -> Result<Value> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading the model card {}", path.display()))?;
+    let card: Value = serde_json::from_str(&text).with_context(|| format!("{} is not valid JSON", path.display()))?;
+    anyhow::ensure!(card.is_object(), "the model card {} is not a JSON object", path.display());
+    Ok(card)
+}
+
+/// Replaces the card's `"evaluation"` field with `evaluation`, keeping every other field: reads
+/// the card again, changes that one field and writes it through a temporary file and a rename.
+pub fn update_card(path: &Path, evaluation: Value) -> Result<()> {
+    let mut card = read_card(path)?;
+    card["evaluation"] = evaluation;
+    write_json_atomically(path, &card)
+}
+
+/// How one evaluation run was made, as its card's `"evaluation"` field records it.
+#[derive(Clone, Copy, Debug)]
+pub struct RunFacts<'a> {
+    /// The command line of the run.
+    pub command: &'a str,
+    /// Matches against each opponent.
+    pub matches: u32,
+    /// Length of each half in seconds.
+    pub half_secs: f32,
+    /// Seed of the first match against each opponent.
+    pub seed: u64,
+}
+
+/// The `"evaluation"` field of a model card: the run, the policy, and each opponent's summary
+/// with its most played formations.
+pub fn evaluation_json(
+    run: &RunFacts<'_>,
+    policy: &str,
+    results: &[(OpponentSummary, Vec<MatchOutcome>)],
+) -> Result<Value> {
+    let opponents = results
+        .iter()
+        .map(|(s, outcomes)| {
+            let mut v = serde_json::to_value(s)?;
+            let top: Vec<Value> =
+                top_formations(outcomes, 5).into_iter().map(|(f, p)| json!({ "formation": f, "share": p })).collect();
+            v["top_formations"] = Value::Array(top);
+            Ok(v)
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(json!({
+        "policy": policy,
+        "command": run.command,
+        "simulator": "coach-rl",
+        "matches": run.matches,
+        "half_secs": run.half_secs,
+        "seed": run.seed,
+        "colours": "policy yellow in even matches, blue in odd ones",
+        "opponents": opponents,
+    }))
+}
+
+fn text(v: &Value) -> String {
+    match v {
+        Value::Null => "—".to_string(),
+        Value::String(s) => s.clone(),
+        Value::Number(n) if n.is_f64() => n.as_f64().map_or_else(|| n.to_string(), |x| format!("{x:.1}")),
+        other => other.to_string(),
+    }
+}
+
+/// The training facts of a card, as (what, value) in the order the report lists them; a field
+/// the card lacks reads "—".
+pub fn training_facts(card: &Value) -> Vec<(&'static str, String)> {
+    let t = &card["training"];
+    let wall = match t["wall_seconds"].as_f64() {
+        Some(s) => format!("{s:.0} s ({:.1} min)", s / 60.0),
+        None => "—".to_string(),
+    };
+    vec![
+        ("algorithm", text(&card["algorithm"])),
+        ("network (layer widths)", text(&card["network"]["dims"])),
+        ("parameters", text(&card["network"]["parameters"])),
+        ("episodes", text(&t["episodes"])),
+        ("wall time", wall),
+        ("decisions", text(&t["decisions"])),
+        ("decisions/s", text(&t["decisions_per_sec"])),
+        ("gradient steps", text(&t["gradient_steps"])),
+        ("gradient steps/s", text(&t["gradient_steps_per_sec"])),
+        ("seed", text(&t["seed"])),
+        ("training opponents", text(&t["config"]["opponents"])),
+        ("half length in training, s", text(&t["config"]["env"]["half_secs"])),
+        ("git commit", text(&t["git_commit"])),
+        ("log", text(&t["log"])),
+        ("command", format!("`{}`", text(&t["command"]))),
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::eval::summarize;
+
+    fn outcome(team: u16, opp: u16) -> MatchOutcome {
+        let mut formation_frames = vec![0; coach_core::formation::FORMATION_COUNT];
+        formation_frames[3] = 100;
+        MatchOutcome {
+            seed: 0,
+            policy_yellow: true,
+            team_goals: team,
+            opponent_goals: opp,
+            penalties: 1,
+            formation_frames,
+        }
+    }
+
+    #[test]
+    fn updating_the_card_keeps_every_other_field() {
+        let dir = std::env::temp_dir().join(format!("coach-card-{}-update", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("m.json");
+        let card =
+            json!({ "name": "m", "network": { "dims": [168, 27] }, "training": { "seed": 3 }, "evaluation": null });
+        std::fs::write(&path, serde_json::to_string_pretty(&card).unwrap()).unwrap();
+        let results: Vec<_> = ["balanced", "ball-coach"]
+            .iter()
+            .map(|name| {
+                let o = vec![outcome(3, 1), outcome(0, 2), outcome(1, 1)];
+                (summarize(name, &o), o)
+            })
+            .collect();
+        let run = RunFacts { command: "coach eval --policy onnx:m.onnx", matches: 3, half_secs: 5.0, seed: 40 };
+        update_card(&path, evaluation_json(&run, "onnx:m.onnx", &results).unwrap()).unwrap();
+        let after = read_card(&path).unwrap();
+        for field in ["name", "network", "training"] {
+            assert_eq!(after[field], card[field], "{field}");
+        }
+        assert_eq!(after["evaluation"]["matches"], 3);
+        assert_eq!(after["evaluation"]["policy"], "onnx:m.onnx");
+        assert_eq!(after["evaluation"]["opponents"][1]["opponent"], "ball-coach");
+        assert_eq!(after["evaluation"]["opponents"][0]["top_formations"][0]["share"], 1.0);
+        assert!(!dir.join("m.json.tmp").exists());
+        std::fs::write(&path, "[1, 2]").unwrap();
+        assert!(update_card(&path, Value::Null).is_err());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn the_training_facts_read_the_card_and_mark_what_is_missing() {
+        let card = json!({
+            "algorithm": "ddpg",
+            "training": { "episodes": 800, "wall_seconds": 1459.7, "decisions_per_sec": 164.4, "command": "coach train ddpg" },
+        });
+        let facts = training_facts(&card);
+        let get = |name: &str| facts.iter().find(|(n, _)| *n == name).unwrap().1.clone();
+        assert_eq!(get("episodes"), "800");
+        assert_eq!(get("wall time"), "1460 s (24.3 min)");
+        assert_eq!(get("decisions/s"), "164.4");
+        assert_eq!(get("command"), "`coach train ddpg`");
+        assert_eq!(get("git commit"), "—");
+    }
+}
