@@ -1,7 +1,8 @@
 //! `coach run`'s settings: command-line flags over a TOML file over defaults.
 //!
 //! Every flag has a key of the same name in the file (`vision`, `iface`, `commands`, `radio`,
-//! `policy`, `team`, `side`, `referee`, `placements`, `duration`, `half-secs`, `record`); a flag
+//! `policy`, `team`, `side`, `referee`, `placements`, `duration`, `half-secs`, `record`, `view`,
+//! `port`); a flag
 //! given on the command line wins over the file (a relative `record` path is taken from the
 //! working directory). Unknown keys, bad addresses, a bad team or policy are
 //! [`UsageError`]s, which the command reports with exit code 2.
@@ -73,6 +74,12 @@ pub struct RunArgs {
     /// (read it back with `coach replay FILE --check`).
     #[arg(long)]
     pub record: Option<PathBuf>,
+    /// Watch the running match in the browser (the `coach play --view` page, on 127.0.0.1).
+    #[arg(long)]
+    pub view: bool,
+    /// Port of the viewer on 127.0.0.1, with --view (0: any free port) [default: 8091].
+    #[arg(long)]
+    pub port: Option<u16>,
     /// No status line.
     #[arg(long)]
     pub quiet: bool,
@@ -106,6 +113,10 @@ pub struct FileConfig {
     pub half_secs: Option<f64>,
     /// See [`RunArgs::record`].
     pub record: Option<PathBuf>,
+    /// See [`RunArgs::view`].
+    pub view: Option<bool>,
+    /// See [`RunArgs::port`].
+    pub port: Option<u16>,
 }
 
 impl FileConfig {
@@ -137,6 +148,8 @@ pub struct RunPlan {
     pub output: OutputSpec,
     /// Where the recording goes, if one is kept.
     pub record: Option<PathBuf>,
+    /// The viewer's port on 127.0.0.1 (0: any free port), if the match is watched.
+    pub view: Option<u16>,
 }
 
 fn parse_team(text: &str) -> Result<TeamColor, UsageError> {
@@ -232,7 +245,12 @@ pub fn resolve(args: &RunArgs) -> Result<RunPlan, UsageError> {
         status_every: (!args.quiet).then_some(Duration::from_secs(1)),
     };
     let record = args.record.clone().or(file.record);
-    Ok(RunPlan { settings, policy, output, record })
+    let view = match (args.view || file.view == Some(true), args.port.or(file.port)) {
+        (true, port) => Some(port.unwrap_or(crate::view::DEFAULT_PORT)),
+        (false, None) => None,
+        (false, Some(_)) => return Err(UsageError("--port is the viewer's: give --view too".into())),
+    };
+    Ok(RunPlan { settings, policy, output, record, view })
 }
 
 #[cfg(test)]

@@ -3,28 +3,78 @@
 //! the radio module's public API only. Sending never blocks: the link queues and writes on its own
 //! thread, reconnecting a lost port by itself; its state shows in the status line. Dropping the
 //! output closes the link, which sends a final stop frame.
+//!
+//! With a [`SentLog`] ([`RadioOutput::log`], what `--record` uses) the output notes, for the
+//! last frame it handed the link, the sequence number the link gave it ([`RadioLink::send`] and
+//! [`RadioLink::stop`] return it) and the frame's bytes: the command frame with that number, the
+//! wheel speeds and flags given, encoded by coach-core, delimiter included. The link writes
+//! exactly these bytes after a leading 0x00 delimiter of its own.
+
+use std::sync::{Arc, Mutex, PoisonError};
 
 use coach_core::robot::WheelSpeeds;
+use coach_core::wire::{CommandFrame, FLAG_STOP, WireMessage};
 use coach_core::world::ROBOTS_PER_TEAM;
 
 use crate::net::command::{CommandOutput, OutputError};
 use crate::radio::{LinkConfig, LinkState, RadioAddress, RadioLink};
 
+/// One frame handed to the link: the number it got and its bytes.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SentFrame {
+    /// The sequence number the link gave it.
+    pub seq: u16,
+    /// Its flags ([`FLAG_STOP`] for a stop frame).
+    pub flags: u8,
+    /// The encoded frame, delimiter included.
+    pub bytes: Vec<u8>,
+}
+
+/// The last frame a [`RadioOutput`] handed its link, shared with whoever records it; each frame
+/// is taken once.
+#[derive(Clone, Debug, Default)]
+pub struct SentLog(Arc<Mutex<Option<SentFrame>>>);
+
+impl SentLog {
+    fn put(&self, frame: SentFrame) {
+        *self.0.lock().unwrap_or_else(PoisonError::into_inner) = Some(frame);
+    }
+
+    /// The frame sent since the last take, if any.
+    pub fn take(&self) -> Option<SentFrame> {
+        self.0.lock().unwrap_or_else(PoisonError::into_inner).take()
+    }
+}
+
 /// Commands out over the serial radio.
 pub struct RadioOutput {
     link: RadioLink,
+    log: Option<SentLog>,
 }
 
 impl RadioOutput {
     /// Opens the port at `address` with the link's default settings.
     pub fn open(address: &RadioAddress) -> Result<RadioOutput, crate::radio::LinkError> {
-        Ok(RadioOutput { link: RadioLink::open(address, LinkConfig::default())? })
+        Ok(RadioOutput { link: RadioLink::open(address, LinkConfig::default())?, log: None })
+    }
+
+    /// From now on, notes each frame handed to the link in the log returned.
+    pub fn log(&mut self) -> SentLog {
+        self.log.get_or_insert_with(SentLog::default).clone()
+    }
+
+    fn note(&self, seq: u16, wheels: &[WheelSpeeds; ROBOTS_PER_TEAM], flags: u8) {
+        if let Some(log) = &self.log {
+            let bytes = CommandFrame::from_wheel_speeds(seq, wheels, flags).encode_vec().to_vec();
+            log.put(SentFrame { seq, flags, bytes });
+        }
     }
 }
 
 impl CommandOutput for RadioOutput {
     fn send(&mut self, wheels: &[WheelSpeeds; ROBOTS_PER_TEAM]) -> Result<(), OutputError> {
-        self.link.send(wheels);
+        let seq = self.link.send(wheels);
+        self.note(seq, wheels, 0);
         match self.link.stats().state {
             LinkState::Connected => Ok(()),
             state => Err(OutputError::Down(state.name().to_string())),
@@ -32,7 +82,8 @@ impl CommandOutput for RadioOutput {
     }
 
     fn stop(&mut self) -> Result<(), OutputError> {
-        self.link.stop();
+        let seq = self.link.stop();
+        self.note(seq, &[WheelSpeeds::STOP; ROBOTS_PER_TEAM], FLAG_STOP);
         Ok(())
     }
 

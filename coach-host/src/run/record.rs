@@ -8,7 +8,10 @@
 //! microseconds since the loop started, the vision frame as received (already validated into the
 //! world the coach saw), and our team's [`TeamRecord`]: the match info, the decision, the
 //! formation, the wheel commands sent, and the radio frame of that command with its sequence
-//! number (what the serial link was handed, or, with FIRASim output, what it would have been).
+//! number. With the serial radio and a [`SentLog`] ([`RunRecorder::set_sent_log`]) these are the
+//! number the link gave the frame and the frame's bytes as handed to the link (which writes them
+//! after a 0x00 delimiter); otherwise (FIRASim output) they are the loop's count and the frame
+//! that would have been sent.
 //!
 //! What the loop does that a replayed coach would not see is in the frame's events, as JSON text
 //! ([`RunEvent`], tagged by `"kind"`), on the first frame after it happened:
@@ -36,6 +39,7 @@ use coach_core::world::{ROBOTS_PER_TEAM, RawFrame, TeamColor};
 use serde::{Deserialize, Serialize};
 use tracing::warn;
 
+use super::radio_output::{SentFrame, SentLog};
 use super::runner::{CallApplied, FrameRecord as LoopFrame, FrameSink, PlayState, StopCause, StopSent};
 use crate::net::referee::{CallKind, RestartKind};
 use crate::recording::{
@@ -177,6 +181,8 @@ pub struct RunRecorder<W: Write + Send> {
     pending: Vec<RefereeEventRecord>,
     last_raw: RawFrame,
     status: Arc<Mutex<RecorderStatus>>,
+    sent: Option<SentLog>,
+    seq_mismatches: u64,
 }
 
 impl RunRecorder<File> {
@@ -197,7 +203,32 @@ impl<W: Write + Send> RunRecorder<W> {
             pending: Vec::new(),
             last_raw: RawFrame::default(),
             status: Arc::new(Mutex::new(status)),
+            sent: None,
+            seq_mismatches: 0,
         }
+    }
+
+    /// Records the sequence numbers and bytes of the frames the radio output handed its link
+    /// (see [`super::radio_output::RadioOutput::log`]) instead of the loop's own count.
+    pub fn set_sent_log(&mut self, log: SentLog) {
+        self.sent = Some(log);
+    }
+
+    /// The frame the output just sent, if it logs them; warns when its number is not the loop's.
+    fn take_sent(&mut self, loop_seq: u16) -> Option<SentFrame> {
+        let sent = self.sent.as_ref()?.take()?;
+        if sent.seq != loop_seq {
+            self.seq_mismatches += 1;
+            if self.seq_mismatches.is_power_of_two() {
+                warn!(
+                    link = sent.seq,
+                    counted = loop_seq,
+                    times = self.seq_mismatches,
+                    "the radio link numbered a frame otherwise than the loop: recording the link's"
+                );
+            }
+        }
+        Some(sent)
     }
 
     /// A handle on the recording's status, to read once the recorder is in the loop.
@@ -233,12 +264,17 @@ impl<W: Write + Send> FrameSink for RunRecorder<W> {
             self.event(r.now_us, &RunEvent::held(r.play, &r.tick.wheels));
         }
         let out = TeamOutput { formation: r.tick.formation, wheels: *r.sent, decision: r.tick.decision };
+        let mut team = team_record(self.color, r.side, *r.info, &out, r.seq);
+        if let Some(sent) = self.take_sent(r.seq) {
+            team.seq = sent.seq;
+            team.radio = sent.bytes;
+        }
         let record = FrameRecord {
             frame: self.frames,
             time_us: r.now_us,
             raw: r.raw.clone(),
             events: std::mem::take(&mut self.pending),
-            teams: vec![team_record(self.color, r.side, *r.info, &out, r.seq)],
+            teams: vec![team],
         };
         self.frames += 1;
         self.write(&record);
@@ -250,12 +286,11 @@ impl<W: Write + Send> FrameSink for RunRecorder<W> {
     }
 
     fn stop(&mut self, stop: &StopSent) {
-        let event = RunEvent::Stop {
-            cause: cause_name(stop.cause).to_string(),
-            seq: stop.seq,
-            flags: stop.flags,
-            radio: RunEvent::stop_bytes(stop.seq, stop.flags),
+        let (seq, flags, radio) = match self.take_sent(stop.seq) {
+            Some(sent) => (sent.seq, sent.flags, sent.bytes),
+            None => (stop.seq, stop.flags, RunEvent::stop_bytes(stop.seq, stop.flags)),
         };
+        let event = RunEvent::Stop { cause: cause_name(stop.cause).to_string(), seq, flags, radio };
         self.event(stop.now_us, &event);
     }
 

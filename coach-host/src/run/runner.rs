@@ -17,8 +17,9 @@
 //! - however [`Runner::run`] ends (the stop flag, the duration, an error) it sends a stop command
 //!   [`EXIT_STOPS`] times before returning.
 //!
-//! A [`FrameSink`] (the recorder of `coach run --record`) sees every frame that became commands,
-//! every referee call obeyed, and every stop sent outside a frame's answer. Every command handed
+//! Each [`FrameSink`] (the recorder of `coach run --record`, the viewer of `coach run --view`)
+//! sees every frame that became commands, every referee call obeyed, and every stop sent outside
+//! a frame's answer. Every command handed
 //! to the output takes the next sequence number, from 0, wrapping: the numbers the serial radio
 //! link gives its frames ([`crate::radio::RadioLink::send`] and [`crate::radio::RadioLink::stop`]
 //! each take one), so a sink knows the number of each command without asking the output.
@@ -232,7 +233,7 @@ pub struct Runner {
     last_stop: Option<Instant>,
     stats: RunStats,
     window: StatusWindow,
-    recorder: Option<Box<dyn FrameSink>>,
+    sinks: Vec<Box<dyn FrameSink>>,
     latencies_ns: Option<Vec<u32>>,
     next_seq: u16,
 }
@@ -281,7 +282,7 @@ impl Runner {
             last_stop: None,
             stats: RunStats::default(),
             window: StatusWindow::new(now),
-            recorder: None,
+            sinks: Vec::new(),
             latencies_ns: None,
             next_seq: 0,
         })
@@ -297,9 +298,15 @@ impl Runner {
         self.referee.as_ref().and_then(|s| s.local_addr().ok())
     }
 
-    /// Plugs a recorder in: it gets every frame that became commands.
+    /// Plugs a recorder in: it gets every frame that became commands (the same as
+    /// [`add_sink`](Self::add_sink)).
     pub fn set_recorder(&mut self, recorder: Box<dyn FrameSink>) {
-        self.recorder = Some(recorder);
+        self.add_sink(recorder);
+    }
+
+    /// Plugs another sink in (a recorder, the viewer); sinks are called in the order added.
+    pub fn add_sink(&mut self, sink: Box<dyn FrameSink>) {
+        self.sinks.push(sink);
     }
 
     /// Keeps every frame's latency (ns), for a benchmark.
@@ -337,8 +344,8 @@ impl Runner {
             self.report_stop(StopSent { now_us, cause: StopCause::Exit, seq, flags });
         }
         let now_us = self.now_us(Instant::now());
-        if let Some(recorder) = self.recorder.as_mut() {
-            recorder.finish(now_us);
+        for sink in &mut self.sinks {
+            sink.finish(now_us);
         }
         if self.settings.status_every.is_some() && io::stderr().is_terminal() {
             eprintln!();
@@ -425,8 +432,8 @@ impl Runner {
         if let Some(all) = self.latencies_ns.as_mut() {
             all.push(u32::try_from(latency.as_nanos()).unwrap_or(u32::MAX));
         }
-        // The recorder's place in the loop: every frame that became commands, after sending.
-        if let Some(recorder) = self.recorder.as_mut() {
+        // The sinks' place in the loop: every frame that became commands, after sending.
+        if !self.sinks.is_empty() {
             let record = FrameRecord {
                 now_us,
                 step: self.frame.step,
@@ -439,7 +446,9 @@ impl Runner {
                 side: self.side,
                 seq,
             };
-            recorder.frame(&record);
+            for sink in &mut self.sinks {
+                sink.frame(&record);
+            }
         }
     }
 
@@ -461,8 +470,8 @@ impl Runner {
     }
 
     fn report_stop(&mut self, stop: StopSent) {
-        if let Some(recorder) = self.recorder.as_mut() {
-            recorder.stop(&stop);
+        for sink in &mut self.sinks {
+            sink.stop(&stop);
         }
     }
 
@@ -549,10 +558,12 @@ impl Runner {
         }
         let now = Instant::now();
         let now_us = self.now_us(now);
-        if let Some(recorder) = self.recorder.as_mut() {
+        if !self.sinks.is_empty() {
             let applied =
                 CallApplied { now_us, call, play: self.play, side: self.side, reset, placement: placement.as_ref() };
-            recorder.call(&applied);
+            for sink in &mut self.sinks {
+                sink.call(&applied);
+            }
         }
         if self.play != PlayState::Running {
             self.send_stop(now, StopCause::Referee(self.play));
