@@ -204,6 +204,23 @@ pub fn play_against(
         .collect()
 }
 
+/// The win/loss ratio as the tables print it: "—" with neither wins nor losses, "∞" with wins
+/// and no losses.
+pub(crate) fn win_loss_text(s: &OpponentSummary) -> String {
+    match s.win_loss_ratio {
+        _ if s.wins + s.losses == 0 => "—".to_string(),
+        Some(r) => format!("{r:.2}"),
+        None => "∞".to_string(),
+    }
+}
+
+/// The `count` most played formations as "XYZ 55%, ..." (empty when none was played).
+pub(crate) fn top_formations_text(outcomes: &[MatchOutcome], count: usize) -> String {
+    let top: Vec<String> =
+        top_formations(outcomes, count).iter().map(|(f, p)| format!("{f} {:.0}%", p * 100.0)).collect();
+    top.join(", ")
+}
+
 /// The formations most played, as (letters, share of frames), most played first.
 pub fn top_formations(outcomes: &[MatchOutcome], count: usize) -> Vec<(String, f64)> {
     let mut frames = [0u64; FORMATION_COUNT];
@@ -333,13 +350,6 @@ fn print_table(args: &EvalArgs, run: &PolicyRun) {
         "opponent", "team", "opponent", "won", "drew", "lost", "W/L", "penalties"
     );
     for (s, outcomes) in &run.results {
-        let ratio = match s.win_loss_ratio {
-            _ if s.wins + s.losses == 0 => "—".to_string(),
-            Some(r) => format!("{r:.2}"),
-            None => "∞".to_string(),
-        };
-        let top: Vec<String> =
-            top_formations(outcomes, 3).iter().map(|(f, p)| format!("{f} {:.0}%", p * 100.0)).collect();
         println!(
             "{:<22} {:>5.2} ({:>5.2}) × {:>5.2} ({:>5.2})  {:>4} {:>4} {:>4} {:>6} {:>9.2}  {}",
             s.opponent,
@@ -350,9 +360,9 @@ fn print_table(args: &EvalArgs, run: &PolicyRun) {
             s.wins,
             s.draws,
             s.losses,
-            ratio,
+            win_loss_text(s),
             s.penalties_mean,
-            top.join(", ")
+            top_formations_text(outcomes, 3)
         );
     }
 }

@@ -11,7 +11,7 @@ use serde_json::Value;
 
 use super::paper::{PAPER_MATCHES, PaperRow, paper_rows};
 use super::targets::{BALL_COACH_WIN_LOSS, Target, Verdict};
-use super::{MatchOutcome, OpponentSummary, top_formations};
+use super::{MatchOutcome, OpponentSummary, top_formations_text, win_loss_text};
 use crate::eval::card::{RunFacts, training_facts};
 
 /// One figure as written: its title and its files (the first `.png` is shown, the `.svg` linked).
@@ -84,9 +84,8 @@ fn paper_verdict(r: &PaperRow) -> Option<Verdict> {
 }
 
 fn top_text(outcomes: &[MatchOutcome], count: usize) -> String {
-    let top: Vec<String> =
-        top_formations(outcomes, count).iter().map(|(f, p)| format!("{f} {:.0}%", p * 100.0)).collect();
-    if top.is_empty() { "—".to_string() } else { top.join(", ") }
+    let top = top_formations_text(outcomes, count);
+    if top.is_empty() { "—".to_string() } else { top }
 }
 
 fn our_row(name: &str, s: &OpponentSummary, outcomes: &[MatchOutcome]) -> String {
@@ -101,7 +100,7 @@ fn our_row(name: &str, s: &OpponentSummary, outcomes: &[MatchOutcome]) -> String
         s.wins,
         s.draws,
         s.losses,
-        if s.wins + s.losses == 0 { "—".to_string() } else { ratio(s.win_loss_ratio) },
+        win_loss_text(s),
         s.penalties_mean,
         top_text(outcomes, 3),
         verdict(s).map_or_else(|| "—".to_string(), |v| v.to_string()),
