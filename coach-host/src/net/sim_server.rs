@@ -21,9 +21,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
-use coach_core::field::{self, Side, Vec2};
+use coach_core::field::{self, Vec2};
 use coach_core::formation::Formation;
-use coach_core::placement::{self, Situation};
+use coach_core::placement::Situation;
 use coach_core::robot::WheelSpeeds;
 use coach_core::world::{ROBOTS_PER_TEAM, TeamColor};
 use prost::Message;
@@ -33,8 +33,9 @@ use super::fira::{self, Environment, Packet};
 use super::referee::{CallKind, RefereeCall, Restart, RestartKind};
 use super::socket::{self, MAX_DATAGRAM, parse_endpoint};
 use super::vssref::{Half, VssRefPlacement};
+use crate::sim::judging::{self, color_index};
 use crate::sim::physics::{NUM_ROBOTS, Physics, PhysicsConfig};
-use crate::sim::referee::{self as sim_referee, Referee, RefereeConfig, Snapshot};
+use crate::sim::referee::{self as sim_referee, Referee, RefereeConfig};
 
 /// `coach sim-server` flags.
 #[derive(Debug, clap::Args)]
@@ -136,13 +137,6 @@ pub struct SimServer {
     pause: Option<Pause>,
     frame: u64,
     result: ServerResult,
-}
-
-fn color_index(color: TeamColor) -> usize {
-    match color {
-        TeamColor::Yellow => 0,
-        TeamColor::Blue => 1,
-    }
 }
 
 fn on_field(x: f64, y: f64) -> Option<Vec2> {
@@ -294,30 +288,9 @@ impl SimServer {
     /// Places both teams and the ball after a pause: each team where it asked, or coach-core's
     /// balanced placement.
     fn place(&mut self, pause: &Pause) {
-        let restart = pause.restart;
-        let mut ball = Vec2::zeros();
+        let balanced = [Formation::BALANCED; 2];
+        judging::place_for_restart(&mut self.physics, &self.referee, pause.restart, balanced, |_| None);
         for color in [TeamColor::Yellow, TeamColor::Blue] {
-            let side = self.referee.side(color);
-            let situation = match restart.situation {
-                Situation::FreeBall(q) => Situation::FreeBall(field::Quadrant::of(side.to_team(q.free_ball_mark()))),
-                other => other,
-            };
-            let kicking = restart.kicker == Some(color);
-            let p = placement::place(situation, kicking, Formation::BALANCED);
-            if kicking {
-                ball = side.to_absolute(p.ball);
-            }
-            for (id, pose) in p.robots.iter().enumerate() {
-                let heading = match side {
-                    Side::Left => pose.heading,
-                    Side::Right => pose.heading + std::f32::consts::PI,
-                };
-                self.physics.place_robot(
-                    color_index(color) * ROBOTS_PER_TEAM + id,
-                    side.to_absolute(pose.pos),
-                    heading,
-                );
-            }
             let asked = pause.placed[color_index(color)].as_ref().and_then(|p| p.world.as_ref());
             for r in asked.iter().flat_map(|w| &w.robots) {
                 if let (true, Some(pos)) = ((r.robot_id as usize) < ROBOTS_PER_TEAM, on_field(r.x, r.y)) {
@@ -326,10 +299,6 @@ impl SimServer {
                 }
             }
         }
-        if let Situation::FreeBall(q) = restart.situation {
-            ball = q.free_ball_mark();
-        }
-        self.physics.place_ball(ball, Vec2::zeros());
     }
 
     fn environment(&self) -> Environment {
@@ -393,20 +362,10 @@ impl SimServer {
                 *w = WheelSpeeds::STOP;
             }
         }
-        self.physics.step_frame(&self.wheels, self.settings.referee_config.frame_dt);
-        let robots = self.physics.robots();
-        let snapshot = Snapshot {
-            ball: self.physics.ball().pos,
-            yellow: [robots[0].pos, robots[1].pos, robots[2].pos],
-            blue: [robots[3].pos, robots[4].pos, robots[5].pos],
-        };
-        if let Some(restart) = self.referee.observe(&snapshot) {
+        let dt = self.settings.referee_config.frame_dt;
+        if let Some(restart) = judging::judged_step(&mut self.physics, &mut self.referee, &self.wheels, dt) {
             info!(?restart, time = self.referee.time(), "referee");
             return self.call_restart(restart);
-        }
-        for (color, id, pos) in self.referee.put_back_strays(&snapshot) {
-            let slot = color_index(color) * ROBOTS_PER_TEAM + id;
-            self.physics.place_robot(slot, pos, robots.get(slot).map_or(0.0, |r| r.heading));
         }
         Ok(())
     }

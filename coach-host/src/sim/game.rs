@@ -13,7 +13,7 @@ use std::time::Instant;
 use coach_core::field::{Side, Vec2};
 use coach_core::formation::Formation;
 use coach_core::observation::MatchInfo;
-use coach_core::placement::{self, Situation};
+use coach_core::placement::Situation;
 use coach_core::robot::WheelSpeeds;
 use coach_core::world::{ROBOTS_PER_TEAM, RawBall, RawFrame, RawRobot, TeamColor, World};
 use rand::SeedableRng;
@@ -21,8 +21,9 @@ use rand_distr::{Distribution, Normal};
 use rand_pcg::Pcg64Mcg;
 use serde::Serialize;
 
+use super::judging::{self, color_index};
 use super::physics::{NUM_ROBOTS, Physics, PhysicsConfig};
-use super::referee::{Event, Referee, RefereeConfig, Restart, Snapshot};
+use super::referee::{Event, Referee, RefereeConfig, Restart};
 use crate::team::{TeamController, TeamOutput};
 
 /// How a match is played.
@@ -166,13 +167,6 @@ pub struct Match {
     rng: Pcg64Mcg,
 }
 
-fn color_index(color: TeamColor) -> usize {
-    match color {
-        TeamColor::Yellow => 0,
-        TeamColor::Blue => 1,
-    }
-}
-
 /// A small deterministic offset in [−0.01, 0.01) from the seed and a slot number.
 fn jitter(seed: u64, slot: u64) -> f32 {
     let mut x = seed ^ slot.wrapping_mul(0x9e37_79b9_7f4a_7c15);
@@ -207,41 +201,11 @@ impl Match {
 
     /// Places both teams and the ball for a restart.
     fn apply(&mut self, restart: Restart, jittered: bool) {
-        let mut ball = Vec2::zeros();
-        for color in [TeamColor::Yellow, TeamColor::Blue] {
-            let side = self.referee.side(color);
-            let situation = match restart.situation {
-                Situation::FreeBall(q) => {
-                    Situation::FreeBall(coach_core::field::Quadrant::of(side.to_team(q.free_ball_mark())))
-                }
-                other => other,
-            };
-            let kicking = restart.kicker == Some(color);
-            let formation = self.teams[color_index(color)].formation();
-            let p = placement::place(situation, kicking, formation);
-            if kicking || restart.kicker.is_none() {
-                ball = side.to_absolute(p.ball);
-            }
-            for (id, pose) in p.robots.iter().enumerate() {
-                let slot = color_index(color) * ROBOTS_PER_TEAM + id;
-                let mut pos = side.to_absolute(pose.pos);
-                if jittered {
-                    pos += Vec2::new(
-                        jitter(self.config.seed, 2 * slot as u64),
-                        jitter(self.config.seed, 2 * slot as u64 + 1),
-                    );
-                }
-                let heading = match side {
-                    Side::Left => pose.heading,
-                    Side::Right => pose.heading + std::f32::consts::PI,
-                };
-                self.physics.place_robot(slot, pos, heading);
-            }
-        }
-        if let (None, Situation::FreeBall(q)) = (restart.kicker, restart.situation) {
-            ball = q.free_ball_mark();
-        }
-        self.physics.place_ball(ball, Vec2::zeros());
+        let formations = self.teams.each_ref().map(|t| t.formation());
+        let seed = self.config.seed;
+        let offset =
+            |slot: usize| jittered.then(|| Vec2::new(jitter(seed, 2 * slot as u64), jitter(seed, 2 * slot as u64 + 1)));
+        judging::place_for_restart(&mut self.physics, &self.referee, restart, formations, offset);
     }
 
     /// The physics state as a vision system would report it: absolute frame, every robot seen,
@@ -343,23 +307,11 @@ impl Match {
             view.controlled = true;
         }
         let events_before = self.referee.events().len();
-        self.physics.step_frame(&commands, self.config.referee.frame_dt);
+        let restart =
+            judging::judged_step(&mut self.physics, &mut self.referee, &commands, self.config.referee.frame_dt);
         self.frames += 1;
-        let robots = self.physics.robots();
-        let snapshot = Snapshot {
-            ball: self.physics.ball().pos,
-            yellow: [robots[0].pos, robots[1].pos, robots[2].pos],
-            blue: [robots[3].pos, robots[4].pos, robots[5].pos],
-        };
-        let restart = self.referee.observe(&snapshot);
         if let Some(r) = restart {
             self.apply(r, false);
-        } else {
-            for (color, id, pos) in self.referee.put_back_strays(&snapshot) {
-                let slot = color_index(color) * ROBOTS_PER_TEAM + id;
-                let heading = robots.get(slot).map_or(0.0, |r| r.heading);
-                self.physics.place_robot(slot, pos, heading);
-            }
         }
         let next = self.vision();
         let seen = std::mem::replace(&mut self.last_raw, next);

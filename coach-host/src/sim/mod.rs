@@ -2,5 +2,6 @@
 //! referee, and the match loop that runs two team controllers through coach-core's pipeline.
 
 pub mod game;
+pub mod judging;
 pub mod physics;
 pub mod referee;
