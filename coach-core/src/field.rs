@@ -38,7 +38,7 @@ pub const GOAL_AREA_DEPTH: f32 = 0.15;
 /// Width of the goal area.
 pub const GOAL_AREA_WIDTH: f32 = 0.70;
 /// Distance of the penalty mark from the goal line.
-pub const PENALTY_MARK_DISTANCE: f32 = 0.35;
+pub const PENALTY_MARK_DISTANCE: f32 = 0.375;
 /// Radius of the centre circle.
 pub const CENTER_RADIUS: f32 = 0.20;
 /// Length of each leg of the 45° triangles that cut the four corners.
@@ -249,7 +249,7 @@ mod tests {
 
     #[test]
     fn penalty_marks_and_goal_distance() {
-        assert!((penalty_mark(Goal::Opponent).x - 0.40).abs() < 1e-6);
+        assert!((penalty_mark(Goal::Opponent).x - 0.375).abs() < 1e-6);
         assert!((distance_to_goal(Vec2::new(0.0, 0.0), Goal::Own) - 0.75).abs() < 1e-6);
     }
 

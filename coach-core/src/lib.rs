@@ -18,6 +18,7 @@
 //! | rules | [`rules`] | goals, penalties, attack faults |
 //! | learning | [`reward`] | ball potential and event rewards |
 //! | control | [`motion`] | target → wheel speeds, obstacle avoidance |
+//! | prediction | [`predict`] | where a rolling ball crosses a line |
 //! | skills | [`skills`] | attacker, defender, goalkeeper; a formation → three commands |
 //! | restarts | [`placement`] | kick-off, penalty, goal kick and free-ball placements |
 //! | loop | [`coach`] | one frame in, wheel commands out: observe, decide, act |
@@ -36,6 +37,7 @@ pub mod motion;
 pub mod observation;
 pub mod placement;
 pub mod policy;
+pub mod predict;
 pub mod reward;
 pub mod robot;
 pub mod rules;

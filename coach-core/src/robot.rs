@@ -42,20 +42,23 @@ impl WheelSpeeds {
 pub struct RobotModel {
     /// Wheel radius, metres.
     pub wheel_radius: f32,
-    /// Distance between the two wheels' contact points, metres.
+    /// Effective distance between the two wheels, metres: the one that gives the measured turn
+    /// rate for a wheel-speed difference (FIRASim's wheels sit 0.08 m apart and turn it as 0.085).
     pub wheel_base: f32,
-    /// Largest wheel speed the motors reach, rad/s (commands are saturated to it).
+    /// Largest wheel speed the coach commands, rad/s (commands are saturated to it).
     pub max_wheel_speed: f32,
-    /// Largest wheel angular acceleration the motors reach, rad/s².
+    /// Wheel angular acceleration the robot reaches from rest driving straight, rad/s² (its
+    /// linear acceleration over the wheel radius; FIRASim's robot: about 1.2 m/s²).
     pub max_wheel_accel: f32,
     /// Mass of the robot, kilograms.
     pub mass: f32,
 }
 
 impl RobotModel {
-    /// FIRASim's robot: 0.02 m wheels, 0.075 m cube; 60 rad/s ≈ 1.2 m/s top speed.
+    /// FIRASim's robot: 0.02 m wheels, a 0.075 m cube of 2.4 kg (a 2 kg body and two 0.2 kg
+    /// wheels); commanded up to 60 rad/s ≈ 1.2 m/s.
     pub const FIRASIM: RobotModel =
-        RobotModel { wheel_radius: 0.02, wheel_base: 0.075, max_wheel_speed: 60.0, max_wheel_accel: 600.0, mass: 0.18 };
+        RobotModel { wheel_radius: 0.02, wheel_base: 0.085, max_wheel_speed: 60.0, max_wheel_accel: 61.0, mass: 2.4 };
 
     /// Top linear speed, m/s.
     pub fn max_speed(&self) -> f32 {

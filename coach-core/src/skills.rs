@@ -33,7 +33,9 @@ use serde::{Deserialize, Serialize};
 use crate::field::{self, GOAL_AREA_DEPTH, GOAL_AREA_WIDTH, GOAL_WIDTH, Goal, HALF_LENGTH, HALF_WIDTH, Vec2};
 use crate::formation::{Formation, Role};
 use crate::motion::{MotionController, Target, angle_of};
+use crate::predict::{BallModel, crossing};
 use crate::robot::WheelSpeeds;
+use crate::rules;
 use crate::world::{ROBOTS_PER_TEAM, Robot, World};
 
 /// Where the skills put their lines and how they judge the play. Lengths in metres.
@@ -59,6 +61,19 @@ pub struct SkillParams {
     pub spread: f32,
     /// Seconds of ball motion the attacker leads by, at most.
     pub max_lead_time: f32,
+    /// |y| of the two points in the goal mouth the attacker aims at, the one farther from the
+    /// opponent's goalkeeper.
+    pub shot_y: f32,
+    /// x of the line extra goalkeepers hold, outside the area (team frame).
+    pub second_keeper_line_x: f32,
+    /// With no goalkeeper in the formation, a ball nearer the own goal than this x (team frame)
+    /// makes the robot nearest the goal keep it.
+    pub stand_in_keeper_x: f32,
+    /// ... and so does a ball nearer than this x with an opponent behind it, pushing it at the
+    /// goal (a penalty kick, a breakaway).
+    pub stand_in_threat_x: f32,
+    /// How the ball rolls, for the goalkeeper's prediction.
+    pub ball: BallModel,
 }
 
 impl Default for SkillParams {
@@ -73,7 +88,12 @@ impl Default for SkillParams {
             clear_distance: 0.13,
             wall_margin: 0.06,
             spread: 0.14,
-            max_lead_time: 0.35,
+            max_lead_time: 0.6,
+            shot_y: 0.12,
+            second_keeper_line_x: -HALF_LENGTH + GOAL_AREA_DEPTH + 0.08,
+            stand_in_keeper_x: -0.60,
+            stand_in_threat_x: -0.30,
+            ball: BallModel::default(),
         }
     }
 }
@@ -111,9 +131,10 @@ fn clamp_to_field(p: Vec2) -> Vec2 {
 }
 
 /// Moves a target out of the goal area in front of `goal`, so the robot's centre stays outside it
-/// with a margin.
+/// with a margin wide enough that a shove does not put it in (a single frame with two robots of a
+/// team and the ball in its area is a penalty).
 pub fn keep_out_of_area(p: Vec2, goal: Goal) -> Vec2 {
-    let margin = field::ROBOT_SIZE / 2.0 + 0.03;
+    let margin = field::ROBOT_SIZE / 2.0 + 0.06;
     let edge = HALF_LENGTH - GOAL_AREA_DEPTH - margin;
     let x = goal.sign() * p.x;
     if x > edge && libm::fabsf(p.y) < GOAL_AREA_WIDTH / 2.0 + margin { Vec2::new(goal.sign() * edge, p.y) } else { p }
@@ -136,16 +157,40 @@ impl TeamSkills {
         clamp_to_field(ball.pos + ball.vel * time)
     }
 
-    /// The direction the attacker wants the ball to travel: toward the opponent goal's mouth.
+    /// The direction the attacker wants the ball to travel: toward the opponent goal's mouth,
+    /// at the side farther from the robot guarding it (the opponent nearest the goal, if one is
+    /// in front of it), else where the ball is.
+    fn aim_in(&self, world: &World, ball: Vec2) -> Vec2 {
+        if libm::fabsf(ball.y) > HALF_WIDTH - self.params.wall_margin && ball.x < HALF_LENGTH - 0.25 {
+            // On a side wall there is no room behind the ball toward the goal: run it along the
+            // wall and off it, instead of pinning it there.
+            return Vec2::new(1.0, -0.3 * ball.y.signum()).normalize();
+        }
+        let goal = Goal::Opponent.center();
+        let keeper = world
+            .theirs
+            .iter()
+            .flatten()
+            .map(|r| r.pos)
+            .filter(|p| p.x > HALF_LENGTH - GOAL_AREA_DEPTH - 0.05 && libm::fabsf(p.y) < GOAL_AREA_WIDTH / 2.0)
+            .min_by(|a, b| (*a - goal).norm().partial_cmp(&(*b - goal).norm()).unwrap_or(core::cmp::Ordering::Equal));
+        let y = match keeper {
+            Some(k) if k.y >= 0.0 => -self.params.shot_y,
+            Some(_) => self.params.shot_y,
+            None => ball.y.clamp(-self.params.shot_y, self.params.shot_y),
+        };
+        normalized_or(Vec2::new(HALF_LENGTH, y) - ball, Vec2::new(1.0, 0.0))
+    }
+
+    /// [`aim_in`](Self::aim_in) with nobody in front of the goal.
     fn aim(&self, ball: Vec2) -> Vec2 {
-        let mouth = Vec2::new(HALF_LENGTH, ball.y.clamp(-GOAL_WIDTH / 3.0, GOAL_WIDTH / 3.0));
-        normalized_or(mouth - ball, Vec2::new(1.0, 0.0))
+        self.aim_in(&World::default(), ball)
     }
 
     /// How much work the attacker at `robot` has to reach the ball from behind.
     fn attack_cost(&self, world: &World, robot: &Robot) -> f32 {
         let ball = world.ball.pos;
-        let aim = self.aim(ball);
+        let aim = self.aim_in(world, ball);
         let detour = if (robot.pos - ball).dot(&aim) > 0.0 { 0.25 } else { 0.0 };
         (ball - robot.pos).norm() + detour
     }
@@ -154,7 +199,7 @@ impl TeamSkills {
     pub fn attack(&self, world: &World, robot: &Robot) -> Action {
         let p = &self.params;
         let ball = self.lead_ball(world, robot.pos);
-        let aim = self.aim(ball);
+        let aim = self.aim_in(world, ball);
         let to_ball = world.ball.pos - robot.pos;
         let distance = to_ball.norm();
         let on_wall = libm::fabsf(world.ball.pos.y) > HALF_WIDTH - p.wall_margin
@@ -204,7 +249,9 @@ impl TeamSkills {
         let from_goal = normalized_or(ball - goal, Vec2::new(1.0, 0.0));
         let to_ball = ball - robot.pos;
         let goal_side = (robot.pos - goal).norm() < (ball - goal).norm();
-        if to_ball.norm() < p.clear_distance && goal_side {
+        // A ball in the own area is the goalkeeper's: going in after it crowds the area.
+        let ball_in_area = field::in_goal_area(ball, Goal::Own);
+        if to_ball.norm() < p.clear_distance && goal_side && !ball_in_area {
             let target = keep_out_of_area(clamp_to_field(ball + from_goal * p.push_through), Goal::Own);
             return Action::Drive { target: Target::point(target), avoid_ball: false };
         }
@@ -223,26 +270,73 @@ impl TeamSkills {
         }
     }
 
-    /// A goalkeeper's action; `slot` is its place among `count` goalkeepers.
+    /// A goalkeeper's action; `slot` is its place among `count` goalkeepers. The first holds a
+    /// line just in front of the goal, moving to where the ball will cross it (its roll slowing
+    /// and bouncing off the side walls predicted; a ball an opponent is pushing counts as rolling
+    /// along the push), and clears a slow ball out of the area; any others hold a second line
+    /// outside the area, where they cannot crowd it.
     pub fn keep_goal(&self, world: &World, robot: &Robot, slot: usize, count: usize) -> Action {
         let p = &self.params;
         let ball = world.ball;
+        if slot > 0 {
+            let shift = if count > 2 { (slot as f32 - 1.5) * 2.0 * p.spread } else { 0.0 };
+            let y = (ball.pos.y * 0.5 + shift).clamp(-GOAL_AREA_WIDTH / 2.0, GOAL_AREA_WIDTH / 2.0);
+            let spot = keep_out_of_area(Vec2::new(p.second_keeper_line_x, y), Goal::Own);
+            let target = Target { final_heading: Some(FRAC_PI_2), ..Target::point(spot) };
+            return Action::Drive { target, avoid_ball: ball.pos.x < robot.pos.x };
+        }
         let line_x = p.goalkeeper_line_x;
         let slow = ball.vel.norm() < 0.3;
-        if field::in_goal_area(ball.pos, Goal::Own) && slow && ball.pos.x > robot.pos.x - 0.01 {
-            let out = normalized_or(ball.pos - Goal::Own.center(), Vec2::new(1.0, 0.0));
-            let target = Target::point(clamp_to_field(ball.pos + out * p.push_through));
-            return Action::Drive { target, avoid_ball: false };
+        if field::in_goal_area(ball.pos, Goal::Own) && slow && rules::goal_entered(ball.pos).is_none() {
+            return self.clear_area(ball.pos, robot);
         }
-        let y = if ball.vel.x < -0.1 && ball.pos.x > line_x {
-            ball.pos.y + ball.vel.y * (line_x - ball.pos.x) / ball.vel.x
-        } else {
-            ball.pos.y
+        let pusher = world.theirs.iter().flatten().find(|r| {
+            let behind = ball.pos - r.pos;
+            behind.norm() < 0.12 && behind.x < -0.02
+        });
+        let vel = match pusher {
+            Some(r) if ball.vel.norm() < 0.8 => {
+                // It drives the ball where it faces (either way: robots drive backwards too).
+                let facing = if r.heading.x <= 0.0 { r.heading } else { -r.heading };
+                let dir = if facing.x < -0.3 { facing } else { normalized_or(ball.pos - r.pos, Vec2::new(-1.0, 0.0)) };
+                dir * ball.vel.norm().max(0.5)
+            }
+            _ => ball.vel,
         };
-        let shift = (slot as f32 - (count.saturating_sub(1)) as f32 / 2.0) * (p.spread * 0.6);
-        let y = (y + shift).clamp(-p.goalkeeper_reach_y, p.goalkeeper_reach_y);
+        let y = match crossing(&p.ball, ball.pos, vel, line_x) {
+            Some(c) => c.pos.y,
+            None => ball.pos.y,
+        };
+        let y = y.clamp(-p.goalkeeper_reach_y, p.goalkeeper_reach_y);
         let target = Target { final_heading: Some(FRAC_PI_2), ..Target::point(Vec2::new(line_x, y)) };
         Action::Drive { target, avoid_ball: ball.pos.x < robot.pos.x }
+    }
+
+    /// Clears a slow ball out of the own area: lines up on the goal side of it, on the line from
+    /// the goal's centre through the ball, and pushes it out along that line; with no room
+    /// behind it (on the goal line) sweeps it along the line, away from the goal, from its inner
+    /// side.
+    fn clear_area(&self, ball: Vec2, robot: &Robot) -> Action {
+        let p = &self.params;
+        let out = normalized_or(ball - Goal::Own.center(), Vec2::new(1.0, 0.0));
+        let behind = ball - out * (field::ROBOT_SIZE / 2.0 + field::BALL_RADIUS + 0.01);
+        if behind.x < -HALF_LENGTH + field::ROBOT_SIZE / 2.0 + 0.005 {
+            let away = if ball.y >= 0.0 { 1.0 } else { -1.0 };
+            let inner = libm::fabsf(robot.pos.y) < libm::fabsf(ball.y) - 0.03;
+            let spot = if inner {
+                Vec2::new(ball.x, ball.y + away * p.push_through)
+            } else {
+                Vec2::new(p.goalkeeper_line_x, ball.y - away * 0.09)
+            };
+            return Action::Drive { target: Target::point(clamp_to_field(spot)), avoid_ball: !inner };
+        }
+        let rel = robot.pos - ball;
+        let lined_up = rel.dot(&out) < -0.03 && libm::fabsf(cross(out, rel)) < 0.025;
+        if lined_up {
+            Action::Drive { target: Target::point(clamp_to_field(ball + out * p.push_through)), avoid_ball: false }
+        } else {
+            Action::Drive { target: Target::point(behind), avoid_ball: true }
+        }
     }
 
     /// Each robot's action under `formation` (by robot id).
@@ -281,7 +375,28 @@ impl TeamSkills {
                 *slot = self.keep_goal(world, robot, k, keepers.len());
             }
         }
-        let keeper = keepers.first().copied();
+        let mut keeper = keepers.first().copied();
+        let threat = world.ball.pos.x < self.params.stand_in_threat_x
+            && world.theirs.iter().flatten().any(|r| {
+                let behind = world.ball.pos - r.pos;
+                behind.norm() < 0.12 && behind.x < -0.02
+            });
+        if keeper.is_none() && (world.ball.pos.x < self.params.stand_in_keeper_x || threat) {
+            // With no goalkeeper and the ball close to the own goal, the robot nearest the goal
+            // keeps it until the ball is away: one robot in the area is allowed, and a ball left
+            // there is a penalty.
+            let goal = Goal::Own.center();
+            let nearest = world.ours.iter().enumerate().filter_map(|(id, r)| r.map(|r| (id, r))).min_by(|a, b| {
+                let d = |r: &Robot| (r.pos - goal).norm();
+                d(&a.1).partial_cmp(&d(&b.1)).unwrap_or(core::cmp::Ordering::Equal)
+            });
+            if let Some((id, robot)) = nearest
+                && let Some(slot) = actions.get_mut(id)
+            {
+                *slot = self.keep_goal(world, &robot, 0, 1);
+                keeper = Some(id);
+            }
+        }
         for (id, (robot, slot)) in world.ours.iter().zip(actions.iter_mut()).enumerate() {
             if let Some(robot) = robot
                 && Some(id) != keeper

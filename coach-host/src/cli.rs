@@ -10,12 +10,13 @@ use std::io::Write;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use anyhow::Result;
+use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
 use crate::sim::game::{self, MatchConfig, MatchResult};
+use crate::sim::realism::RealismSummary;
 use crate::sim::referee::RefereeConfig;
 use crate::team::TeamSpec;
 
@@ -111,6 +112,10 @@ enum BenchWhat {
         /// Print `{"frames_per_sec": .., "real_time_factor": ..}`.
         #[arg(long)]
         json: bool,
+        /// Also time rSim in the same run with this Python (one that imports `robosim`, e.g.
+        /// the venv `coach-host/bench/install-rsim.sh` makes) and print our speed over its.
+        #[arg(long, value_name = "PYTHON")]
+        rsim: Option<std::path::PathBuf>,
     },
     /// The coach tick on recorded match play, no_std MLP and tract paths: latency p50/p99/max,
     /// heap allocations per tick, and inference alone.
@@ -248,6 +253,8 @@ fn play(args: &PlayArgs) -> Result<()> {
             sum(|r| r.free_balls) / n,
             results.iter().map(|r| r.longest_stall_secs).fold(0.0, f32::max),
         )?;
+        let realism: Vec<_> = results.iter().map(|r| (r.goals_yellow, r.goals_blue, r.realism)).collect();
+        writeln!(out, "realism: {}", RealismSummary::of(&realism))?;
     }
     if let Some(viewer) = viewer {
         drop(out);
@@ -256,7 +263,7 @@ fn play(args: &PlayArgs) -> Result<()> {
     Ok(())
 }
 
-fn bench_sim(matches: u32, half_secs: f32, json: bool) -> Result<()> {
+fn bench_sim(matches: u32, half_secs: f32, json: bool, rsim: Option<&std::path::Path>) -> Result<()> {
     let start = Instant::now();
     let mut frames = 0u64;
     let mut sim_seconds = 0.0;
@@ -270,14 +277,41 @@ fn bench_sim(matches: u32, half_secs: f32, json: bool) -> Result<()> {
     let wall = start.elapsed().as_secs_f64();
     let fps = frames as f64 / wall;
     let rtf = sim_seconds / wall;
+    let rsim_rtf = rsim.map(rsim_real_time_factor).transpose()?;
     if json {
-        println!("{}", serde_json::json!({ "frames_per_sec": fps, "real_time_factor": rtf }));
+        let mut out = serde_json::json!({ "frames_per_sec": fps, "real_time_factor": rtf });
+        if let Some(r) = rsim_rtf {
+            out["rsim_real_time_factor"] = r.into();
+            out["times_rsim"] = (rtf / r).into();
+        }
+        println!("{out}");
     } else {
         println!(
             "bench sim: {matches} matches of 2 × {half_secs} s (balanced v heavily-offensive), {frames} frames in {wall:.2} s: {fps:.0} frames/s, {rtf:.0}× real time (one core)"
         );
+        if let Some(r) = rsim_rtf {
+            println!(
+                "rSim (physics only, 16 ms steps, median of 3 runs of 60 s): {r:.1}× real time; ours is {:.0}× rSim's",
+                rtf / r
+            );
+        }
     }
     Ok(())
+}
+
+/// rSim's real-time factor, timed now by `coach-host/bench/rsim_speed.py` under `python`.
+fn rsim_real_time_factor(python: &std::path::Path) -> Result<f64> {
+    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("bench").join("rsim_speed.py");
+    let out = std::process::Command::new(python)
+        .arg(&script)
+        .args(["--step-ms", "16", "--seconds", "60", "--runs", "3"])
+        .output()
+        .with_context(|| format!("running {} {}", python.display(), script.display()))?;
+    if !out.status.success() {
+        bail!("rSim's benchmark failed ({}): {}", out.status, String::from_utf8_lossy(&out.stderr).trim());
+    }
+    let line: serde_json::Value = serde_json::from_slice(&out.stdout).context("rSim's benchmark printed no JSON")?;
+    line["real_time_factor"].as_f64().context("rSim's benchmark gave no real_time_factor")
 }
 
 /// Runs the command line; the process exit code follows the outcome.
@@ -299,7 +333,9 @@ pub fn main() -> ExitCode {
         Command::Model { what } => crate::model::command::run(what),
         Command::Train(args) => crate::train::command::run(args),
         Command::Eval(args) => crate::eval::run(args),
-        Command::Bench { what: BenchWhat::Sim { matches, half_secs, json } } => bench_sim(*matches, *half_secs, *json),
+        Command::Bench { what: BenchWhat::Sim { matches, half_secs, json, rsim } } => {
+            bench_sim(*matches, *half_secs, *json, rsim.as_deref())
+        }
         Command::Bench { what: BenchWhat::Tick(args) } => crate::bench::run_tick(args),
         Command::Bench { what: BenchWhat::Infer(args) } => crate::bench::run_infer(args),
         Command::Bench { what: BenchWhat::Radio(args) } => crate::radio::bench::run(args),

@@ -250,7 +250,9 @@ mod tests {
         assert_eq!(frame.robots.len(), 3);
         for (r, pose) in frame.robots.iter().zip(p.robots) {
             assert_eq!((r.x as f32, r.y as f32), (-pose.pos.x, -pose.pos.y));
-            assert!((r.orientation.abs() - 180.0).abs() < 1e-3, "facing -x: {}", r.orientation);
+            let expected = coach_core::field::wrap_angle(pose.heading + std::f32::consts::PI).to_degrees();
+            let diff = (r.orientation as f32 - expected + 540.0).rem_euclid(360.0) - 180.0;
+            assert!(diff.abs() < 1e-3, "turned by π, in degrees: {} for {}", r.orientation, pose.heading);
         }
     }
 }

@@ -289,7 +289,7 @@ impl SimServer {
     /// balanced placement.
     fn place(&mut self, pause: &Pause) {
         let balanced = [Formation::BALANCED; 2];
-        judging::place_for_restart(&mut self.physics, &self.referee, pause.restart, balanced, |_| None);
+        judging::place_for_restart(&mut self.physics, &mut self.referee, pause.restart, balanced, |_| None);
         for color in [TeamColor::Yellow, TeamColor::Blue] {
             let asked = pause.placed[color_index(color)].as_ref().and_then(|p| p.world.as_ref());
             for r in asked.iter().flat_map(|w| &w.robots) {

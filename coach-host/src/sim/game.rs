@@ -23,6 +23,7 @@ use serde::Serialize;
 
 use super::judging::{self, color_index};
 use super::physics::{NUM_ROBOTS, Physics, PhysicsConfig};
+use super::realism::{Realism, RealismTracker};
 use super::referee::{Event, Referee, RefereeConfig, Restart};
 use crate::team::{TeamController, TeamOutput};
 
@@ -85,6 +86,9 @@ pub struct MatchResult {
     /// Frames in which each of the 27 formations was in force, per team (yellow, blue).
     #[serde(skip)]
     pub formation_frames: [[u32; 27]; 2],
+    /// How much the match played like the league's (flattened into the JSON line).
+    #[serde(flatten)]
+    pub realism: Realism,
     /// Every referee call.
     pub events: Vec<Event>,
 }
@@ -165,6 +169,7 @@ pub struct Match {
     started: Instant,
     last_raw: RawFrame,
     rng: Pcg64Mcg,
+    realism: RealismTracker,
 }
 
 /// A small deterministic offset in [−0.01, 0.01) from the seed and a slot number.
@@ -190,6 +195,7 @@ impl Match {
             started: Instant::now(),
             last_raw: RawFrame::default(),
             rng: Pcg64Mcg::seed_from_u64(config.seed),
+            realism: RealismTracker::default(),
         };
         for team in m.teams.iter_mut() {
             team.reset();
@@ -205,7 +211,7 @@ impl Match {
         let seed = self.config.seed;
         let offset =
             |slot: usize| jittered.then(|| Vec2::new(jitter(seed, 2 * slot as u64), jitter(seed, 2 * slot as u64 + 1)));
-        judging::place_for_restart(&mut self.physics, &self.referee, restart, formations, offset);
+        judging::place_for_restart(&mut self.physics, &mut self.referee, restart, formations, offset);
     }
 
     /// The physics state as a vision system would report it: absolute frame, every robot seen,
@@ -310,6 +316,8 @@ impl Match {
         let restart =
             judging::judged_step(&mut self.physics, &mut self.referee, &commands, self.config.referee.frame_dt);
         self.frames += 1;
+        let robots = self.physics.robots();
+        self.realism.observe_speeds(self.physics.ball().vel.norm(), robots.map(|r| r.vel.norm()));
         if let Some(r) = restart {
             self.apply(r, false);
         }
@@ -357,6 +365,7 @@ impl Match {
             wall_seconds: self.started.elapsed().as_secs_f64(),
             digest: format!("{:016x}", self.digest.value()),
             formation_frames: self.formation_frames,
+            realism: self.realism.finish(r.events(), r.play_seconds()),
             events: r.events().to_vec(),
         }
     }

@@ -3,7 +3,7 @@
 //! put back inside the walls) and placing both teams and the ball for a restart with coach-core's
 //! placements. Both callers decide what to do with a restart; only they differ in that.
 
-use coach_core::field::{Quadrant, Side, Vec2};
+use coach_core::field::{Goal, Quadrant, Side, Vec2};
 use coach_core::formation::Formation;
 use coach_core::placement::{self, Situation};
 use coach_core::robot::WheelSpeeds;
@@ -11,6 +11,7 @@ use coach_core::world::{ROBOTS_PER_TEAM, TeamColor};
 
 use super::physics::{NUM_ROBOTS, Physics};
 use super::referee::{Referee, Restart, Snapshot};
+use super::referee_placement;
 
 /// Index of a team's first robot slot divided by [`ROBOTS_PER_TEAM`]: yellow 0, blue 1.
 pub(crate) fn color_index(color: TeamColor) -> usize {
@@ -31,8 +32,10 @@ pub fn judged_step(
 ) -> Option<Restart> {
     physics.step_frame(commands, dt);
     let robots = physics.robots();
+    let ball = physics.ball();
     let snapshot = Snapshot {
-        ball: physics.ball().pos,
+        ball: ball.pos,
+        ball_vel: ball.vel,
         yellow: [robots[0].pos, robots[1].pos, robots[2].pos],
         blue: [robots[3].pos, robots[4].pos, robots[5].pos],
     };
@@ -47,16 +50,19 @@ pub fn judged_step(
     restart
 }
 
-/// Places both teams (yellow's formation first) and the ball for `restart`, each team where
-/// coach-core's placement puts it on its side, moved by `offset(slot)` when that gives one.
+/// Places both teams and the ball for `restart`, as VSSReferee does with the teams' own
+/// placements: each team where coach-core's placement puts it on its side (moved by
+/// `offset(slot)` when that gives one), then the ball on VSSReferee's spot. When two robots would
+/// stand closer than [`placement::MIN_ROBOT_DISTANCE`], the referee logs the refusal and places
+/// both teams at its own defaults instead, as VSSReferee does once a person accepts.
 pub fn place_for_restart(
     physics: &mut Physics,
-    referee: &Referee,
+    referee: &mut Referee,
     restart: Restart,
     formations: [Formation; 2],
     offset: impl Fn(usize) -> Option<Vec2>,
 ) {
-    let mut ball = Vec2::zeros();
+    let mut poses = [(Vec2::zeros(), 0.0f32); NUM_ROBOTS];
     for color in [TeamColor::Yellow, TeamColor::Blue] {
         let side = referee.side(color);
         let situation = match restart.situation {
@@ -65,9 +71,6 @@ pub fn place_for_restart(
         };
         let kicking = restart.kicker == Some(color);
         let p = placement::place(situation, kicking, formations[color_index(color)]);
-        if kicking || restart.kicker.is_none() {
-            ball = side.to_absolute(p.ball);
-        }
         for (id, pose) in p.robots.iter().enumerate() {
             let slot = color_index(color) * ROBOTS_PER_TEAM + id;
             let mut pos = side.to_absolute(pose.pos);
@@ -78,11 +81,40 @@ pub fn place_for_restart(
                 Side::Left => pose.heading,
                 Side::Right => pose.heading + std::f32::consts::PI,
             };
-            physics.place_robot(slot, pos, heading);
+            poses[slot] = (pos, heading);
         }
     }
-    if let (None, Situation::FreeBall(q)) = (restart.kicker, restart.situation) {
-        ball = q.free_ball_mark();
+    let kicker_side = referee.side(restart.kicker.unwrap_or(TeamColor::Yellow));
+    let keeper_y = |poses: &[(Vec2, f32); NUM_ROBOTS]| {
+        let base = color_index(restart.kicker.unwrap_or(TeamColor::Yellow)) * ROBOTS_PER_TEAM;
+        let own = kicker_side.to_absolute(Goal::Own.center());
+        poses[base..base + ROBOTS_PER_TEAM]
+            .iter()
+            .map(|p| p.0)
+            .find(|p| coach_core::field::in_goal_area(kicker_side.to_team(*p), Goal::Own))
+            .map_or(own.y, |p| p.y)
+    };
+    let mut ball = referee_placement::ball_spot(restart.situation, kicker_side, keeper_y(&poses));
+    let positions = poses.map(|p| p.0);
+    if let Some((a, b)) = placement::first_collision(&positions) {
+        let robot = |slot: usize| (if slot < ROBOTS_PER_TEAM { TeamColor::Yellow } else { TeamColor::Blue }, slot % 3);
+        referee.refuse_placement(robot(a), robot(b));
+        for color in [TeamColor::Yellow, TeamColor::Blue] {
+            let c = color_index(color);
+            let roles = formations[c].roles();
+            let goalkeeper = roles.iter().position(|r| *r == coach_core::formation::Role::Goalkeeper).unwrap_or(0);
+            let kicking = match restart.situation {
+                Situation::FreeBall(q) => referee.side(color).to_team(q.free_ball_mark()).x > 0.0,
+                _ => restart.kicker == Some(color),
+            };
+            let team =
+                referee_placement::default_placement(restart.situation, kicking, referee.side(color), goalkeeper, ball);
+            poses[c * ROBOTS_PER_TEAM..(c + 1) * ROBOTS_PER_TEAM].copy_from_slice(&team);
+        }
+        ball = referee_placement::ball_spot(restart.situation, kicker_side, keeper_y(&poses));
+    }
+    for (slot, (pos, heading)) in poses.into_iter().enumerate() {
+        physics.place_robot(slot, pos, heading);
     }
     physics.place_ball(ball, Vec2::zeros());
 }

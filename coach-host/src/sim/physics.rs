@@ -1,17 +1,27 @@
 //! Rigid-body physics of a VSSS Division B match: the walled field with its goals and corner
-//! triangles, the ball and six differential-drive robots, simulated top-down in 2D with rapier.
+//! triangles, the ball and six differential-drive robots, simulated top-down in 2D with rapier,
+//! calibrated to the league's simulator (FIRASim 8955749) through recorded probes
+//! (`tests/league/fixtures/`, checked by `tests/tests/firasim_fixture.rs`).
 //!
-//! **Models**: walls, goals (0.10 m deep boxes) and the four 45° corner triangles as static
-//! colliders; the ball as a disc with restitution, rolling friction (linear damping plus a constant
-//! deceleration) and continuous collision detection; each robot as a square box driven through
-//! its two wheels. The motors are a first-order lag (time constant [`PhysicsConfig::motor_tau`])
-//! with an acceleration limit toward the saturated command; the wheels then pull the body toward
-//! the speed and turn rate they imply with forces bounded by tyre grip, and resist sliding
-//! sideways up to the same grip. Contacts are solved by rapier, so robots push the ball and each
-//! other physically: a stopped robot can be shoved, two robots driving head-on stall.
+//! **Robots** are 2.4 kg boxes on two wheels and two casters, as FIRASim builds them. Each wheel
+//! is a velocity servo (FIRASim's ODE motor): it pushes the body toward the speed its command
+//! implies with a force bounded by the motor's torque over the wheel radius, and within the tyre's
+//! friction ellipse (forward and sideways grip differ). The casters cannot roll along the robot's
+//! axis, so driving forward or backward drags them with a constant (Coulomb) force, while they
+//! roll freely sideways and when the robot spins. Together these give FIRASim's slow start
+//! (≈ 1.2 m/s²), its hard braking, and a stopped robot that a pusher cannot shove: a robot told to
+//! stand still brakes with both motors and the casters. Contacts are inelastic with friction 0.5.
 //!
-//! **Does not model**: the third dimension (ball bouncing over robots, lifting), ball spin effects
-//! on the ground, wheel slip dynamics beyond the grip limit, battery sag, vision noise or latency.
+//! **The ball** slides before it rolls: it keeps the velocity its spin corresponds to, and floor
+//! friction brings the two together (a ball launched without spin settles at 5/7 of its speed in
+//! about 30 ms per m/s). Rolling, it slows by a constant deceleration and stops dead below a
+//! threshold speed, as FIRASim's drag does. It bounces off walls and the goals' back walls with
+//! restitution 0.5 and off robots with none (a pushed ball is carried, not kicked ahead).
+//!
+//! **Does not model**: the third dimension (ball lifted or bouncing over robots, robots tilting),
+//! the ball's spin about a horizontal axis beyond sliding-to-rolling (no curve), tyre slip
+//! dynamics beyond the grip limit, battery sag, vision noise or latency. Where the calibration
+//! does not reach FIRASim the fixture test's output says by how much.
 //!
 //! **Units and conventions**: SI (metres, seconds, radians, kilograms), absolute field frame of
 //! [`coach_core::field`] (x along the length, goals at x = ±0.75). Headings are counter-clockwise
@@ -30,12 +40,10 @@ use coach_core::robot::{RobotModel, WheelSpeeds};
 use rapier2d::prelude::{
     CoefficientCombineRule, ColliderBuilder, PhysicsWorld, Pose, RigidBodyBuilder, RigidBodyHandle, Vector,
 };
+use serde::{Deserialize, Serialize};
 
 /// Number of robots on the field: 3 yellow (indices 0..3), then 3 blue (3..6).
 pub const NUM_ROBOTS: usize = 6;
-
-/// Standard gravity, m/s²: only the tyres' and the ball's friction with the floor use it.
-const GRAVITY: f32 = 9.81;
 
 /// Scale of rapier's contact tolerances (slop, prediction distance, corrective speed, contact
 /// recycling), which are tuned for metre-sized bodies; ours are centimetre-sized. Rapier's
@@ -57,56 +65,67 @@ const WALL_COLLIDER_THICKNESS: f32 = 4.0 * WALL_THICKNESS;
 /// Longest `dt` one [`Physics::step_frame`] accepts, s; longer frames are cut to it.
 const MAX_FRAME_DT: f32 = 0.1;
 
-/// Tunable constants of the simulation. Field geometry comes from [`coach_core::field`]. Values
-/// are used as given: masses, coefficients and time constants should be positive and finite.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// Every physical constant of the simulation, in one place; the defaults are FIRASim's robot,
+/// ball and field materials (8955749, Division B, its default `Parsian.ini` as read on Linux).
+/// Field geometry comes from [`coach_core::field`]. Values are used as given: masses, forces,
+/// coefficients and time constants should be positive and finite. A team whose robots differ
+/// writes its own (every field may be left out of a TOML or JSON file and keeps its default).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct PhysicsConfig {
-    /// The robots' wheels, motors and mass.
+    /// The robots' kinematics and mass, shared with the coach's motion control. Its
+    /// `max_wheel_speed` is what the coach commands at most; the motors themselves obey any
+    /// command up to [`motor_max_wheel_speed`](Self::motor_max_wheel_speed).
     pub robot: RobotModel,
     /// Physics steps per frame (0 counts as 1), about 3.5 µs each; the wheel forces are refreshed
     /// at each. One step a frame with two solver iterations (rapier's internal substeps) keeps
-    /// robots squeezed in a pile within 4 mm of each other and costs a third less than two steps
-    /// of one iteration.
+    /// robots squeezed in a pile within 4 mm of each other.
     pub substeps: u32,
     /// Rapier solver iterations per step (0 counts as 1): its internal substeps, which re-solve
     /// the contacts without running collision detection again.
     pub solver_iterations: usize,
-    /// Mass of the ball, kg (a golf ball: 0.046).
+    /// Standard gravity, m/s²: it sets the tyres', casters' and ball's friction with the floor.
+    pub gravity: f32,
+    /// Largest torque of each wheel's motor, N·m (FIRASim: 0.11).
+    pub motor_max_torque: f32,
+    /// Largest wheel speed the motors reach, rad/s: commands are cut to it (FIRASim has no limit).
+    pub motor_max_wheel_speed: f32,
+    /// Time constant of the wheel servo, s: how hard a motor below its torque limit pulls the
+    /// wheel's ground speed toward its command; 0 closes the gap in one step, as FIRASim's motor
+    /// (a velocity constraint) does.
+    pub drive_tau: f32,
+    /// Share of the robot's weight each wheel carries (FIRASim: a third; the casters the rest).
+    pub wheel_load_share: f32,
+    /// Mass equivalent of both wheels' spin, kg: it joins the body's in every change of speed
+    /// while the wheels roll (FIRASim's 0.2 kg wheels; fitted to its 1.25 m/s² start).
+    pub wheel_spin_mass: f32,
+    /// Tyre–floor friction along the wheel (FIRASim: 0.8); forward and sideways grip are
+    /// bounded separately, as ODE's friction pyramid does.
+    pub tyre_grip_forward: f32,
+    /// Tyre–floor friction across the wheel (FIRASim: 1.0).
+    pub tyre_grip_sideways: f32,
+    /// Friction of the two casters sliding along the robot's axis (FIRASim: 1.0); they carry
+    /// the weight the wheels do not.
+    pub caster_friction: f32,
+    /// Friction coefficient of robot–robot, robot–wall and robot–ball contacts (FIRASim: 0.5).
+    pub robot_friction: f32,
+    /// Mass of the ball, kg (FIRASim: 0.043).
     pub ball_mass: f32,
-    /// Coefficient of restitution of the ball with walls and robots (the larger of this and the
-    /// other body's own restitution is used).
-    pub ball_restitution: f32,
-    /// Friction of the ball with walls and robots (the smaller of this and the other body's own).
-    pub ball_friction: f32,
-    /// Ball linear damping, 1/s: the speed-proportional part of rolling resistance.
-    pub ball_linear_damping: f32,
-    /// Ball rolling deceleration, m/s²: the constant part of rolling resistance, which makes a
-    /// slow ball actually stop. With the damping, a ball kicked at 1 m/s rolls about 1.5 m.
+    /// Restitution of the ball with the walls and the goals' back walls (FIRASim: 0.5); robot
+    /// contacts have none.
+    pub ball_wall_restitution: f32,
+    /// Sliding friction of the ball on the floor (FIRASim: 1.0): how fast a ball launched without
+    /// spin, or knocked off its rolling line, starts to roll.
+    pub ball_floor_friction: f32,
+    /// Deceleration of a rolling ball, m/s² (FIRASim's drag: 0.0756).
     pub ball_rolling_decel: f32,
+    /// A ball slower than this stops dead, m/s (FIRASim: 0.01).
+    pub ball_stop_speed: f32,
     /// Ball angular damping, 1/s (spin about the vertical axis, picked up from glancing contacts).
     pub ball_angular_damping: f32,
-    /// Friction coefficient between two robots.
-    pub robot_robot_friction: f32,
-    /// Restitution between two robots.
-    pub robot_robot_restitution: f32,
-    /// Friction coefficient between a robot and a wall.
-    pub robot_wall_friction: f32,
-    /// Restitution between a robot and a wall.
-    pub robot_wall_restitution: f32,
-    /// Restitution of the goals' back walls, combined with the other body's by geometric mean.
-    /// 0 keeps a scored ball in the goal, which is what the referee expects; real goals are
-    /// bouncier, but play stops at a goal anyway.
-    pub goal_restitution: f32,
-    /// Time constant of the motors' first-order response to a new wheel command, s.
-    pub motor_tau: f32,
-    /// Time constant with which the wheels pull the body toward the speed they imply, s. Like a
-    /// DC motor's torque–speed slope it sets how hard a robot resists being pushed: with force
-    /// `mass · (wheel speed − body speed) / drive_tau`, up to the grip, so a robot at full power
-    /// shoves a stopped one at about half its top speed, and two head-on stall.
-    pub drive_tau: f32,
-    /// Tyre–floor friction coefficient: bounds each wheel's force (driving and sideways) by
-    /// `tyre_grip · g · mass / 2`.
-    pub tyre_grip: f32,
+    /// Share of its rolling spin toward a wall or robot the ball keeps when it bounces off it;
+    /// the rest is lost to the contact's friction (fitted to FIRASim's rebounds).
+    pub ball_bounce_spin_kept: f32,
 }
 
 impl Default for PhysicsConfig {
@@ -115,20 +134,23 @@ impl Default for PhysicsConfig {
             robot: RobotModel::FIRASIM,
             substeps: 1,
             solver_iterations: 2,
-            ball_mass: 0.046,
-            ball_restitution: 0.5,
-            ball_friction: 0.1,
-            ball_linear_damping: 0.3,
-            ball_rolling_decel: 0.15,
+            gravity: 9.81,
+            motor_max_torque: 0.11,
+            motor_max_wheel_speed: 1000.0,
+            drive_tau: 0.0,
+            wheel_load_share: 1.0 / 3.0,
+            wheel_spin_mass: 0.12,
+            tyre_grip_forward: 0.8,
+            tyre_grip_sideways: 1.0,
+            caster_friction: 1.0,
+            robot_friction: 0.5,
+            ball_mass: 0.043,
+            ball_wall_restitution: 0.5,
+            ball_floor_friction: 1.0,
+            ball_rolling_decel: 0.0756,
+            ball_stop_speed: 0.01,
             ball_angular_damping: 2.0,
-            robot_robot_friction: 0.3,
-            robot_robot_restitution: 0.2,
-            robot_wall_friction: 0.2,
-            robot_wall_restitution: 0.1,
-            goal_restitution: 0.0,
-            motor_tau: 0.04,
-            drive_tau: 0.03,
-            tyre_grip: 0.8,
+            ball_bounce_spin_kept: 0.2,
         }
     }
 }
@@ -152,8 +174,11 @@ pub struct Physics {
     world: PhysicsWorld,
     ball: RigidBodyHandle,
     robots: [RigidBodyHandle; NUM_ROBOTS],
-    /// The motors' actual wheel speeds, rad/s, always finite and within the model's maximum.
+    /// The wheel speeds last commanded, rad/s, always finite and within the motors' limit.
     wheels: [WheelSpeeds; NUM_ROBOTS],
+    /// The velocity the ball's rolling spin corresponds to (equal to its velocity once it rolls
+    /// without sliding), m/s.
+    ball_roll: Vec2,
 }
 
 impl Physics {
@@ -172,24 +197,26 @@ impl Physics {
         let ball_body = RigidBodyBuilder::dynamic()
             .ccd_enabled(true)
             .can_sleep(false)
-            .linear_damping(finite_or(config.ball_linear_damping, 0.0).max(0.0))
             .angular_damping(finite_or(config.ball_angular_damping, 0.0).max(0.0));
+        // Restitution combines by the minimum: the walls' value with a wall, the robots' 0 with a
+        // robot. Friction is the robots' with everything.
         let ball_collider = ColliderBuilder::ball(BALL_RADIUS)
             .mass(config.ball_mass)
-            .restitution(config.ball_restitution)
-            .restitution_combine_rule(CoefficientCombineRule::Max)
-            .friction(config.ball_friction)
-            .friction_combine_rule(CoefficientCombineRule::Min);
+            .restitution(config.ball_wall_restitution.max(0.0))
+            .restitution_combine_rule(CoefficientCombineRule::Min)
+            .friction(config.robot_friction.max(0.0));
         let (ball, _) = world.insert(ball_body, ball_collider);
         let robots = core::array::from_fn(|_| {
             let body = RigidBodyBuilder::dynamic().can_sleep(false).soft_ccd_prediction(ROBOT_SOFT_CCD);
             let collider = ColliderBuilder::cuboid(ROBOT_SIZE / 2.0, ROBOT_SIZE / 2.0)
                 .mass(config.robot.mass)
-                .friction(config.robot_robot_friction)
-                .restitution(config.robot_robot_restitution);
+                .friction(config.robot_friction.max(0.0))
+                .restitution(0.0)
+                .restitution_combine_rule(CoefficientCombineRule::Min);
             world.insert(body, collider).0
         });
-        let mut physics = Physics { config, world, ball, robots, wheels: [WheelSpeeds::STOP; NUM_ROBOTS] };
+        let mut physics =
+            Physics { config, world, ball, robots, wheels: [WheelSpeeds::STOP; NUM_ROBOTS], ball_roll: Vec2::zeros() };
         for i in 0..NUM_ROBOTS {
             let (sign, heading) = if i < 3 { (-1.0, 0.0) } else { (1.0, core::f32::consts::PI) };
             let slot = [(0.65, 0.0), (0.35, 0.2), (0.35, -0.2)][i % 3];
@@ -205,30 +232,29 @@ impl Physics {
     }
 
     /// Advances one frame of `dt` seconds (normally 1/60) in [`PhysicsConfig::substeps`] steps,
-    /// with `commands[i]` the wheel speeds sent to robot `i`. Commands are saturated to the
-    /// motors; non-finite ones count as 0. A non-finite or non-positive `dt` does nothing; `dt`
-    /// above 0.1 s is cut to 0.1 s.
+    /// with `commands[i]` the wheel speeds sent to robot `i`. Commands are cut to the motors'
+    /// limit, keeping the path's curvature; non-finite ones count as 0. A non-finite or
+    /// non-positive `dt` does nothing; `dt` above 0.1 s is cut to 0.1 s.
     pub fn step_frame(&mut self, commands: &[WheelSpeeds; NUM_ROBOTS], dt: f32) {
         if dt.is_nan() || dt <= 0.0 {
             return;
         }
         let n = self.config.substeps.max(1);
         let h = dt.min(MAX_FRAME_DT) / n as f32;
-        let model = self.config.robot;
-        let motor_gain = lag_gain(h, self.config.motor_tau);
+        let motors = RobotModel { max_wheel_speed: self.config.motor_max_wheel_speed.max(0.0), ..self.config.robot };
+        self.wheels = commands.map(|c| motors.saturate(c));
         let drive_gain = lag_gain(h, self.config.drive_tau);
-        let max_dw = finite_or(model.max_wheel_accel, 0.0).abs() * h;
-        let targets = commands.map(|c| model.saturate(c));
         self.world.integration_parameters.dt = h;
         for _ in 0..n {
-            for (i, target) in targets.iter().enumerate() {
-                let w = &mut self.wheels[i];
-                w.left += ((target.left - w.left) * motor_gain).clamp(-max_dw, max_dw);
-                w.right += ((target.right - w.right) * motor_gain).clamp(-max_dw, max_dw);
+            for i in 0..NUM_ROBOTS {
                 self.drive(i, h, drive_gain);
             }
             self.roll_ball(h);
+            let before = from_rapier(self.world.bodies[self.ball].linvel());
+            let pinch = self.pinch_limit();
             self.world.step();
+            self.bounce_spin(before);
+            self.limit_pinched_ball(pinch);
         }
         self.recover_non_finite();
     }
@@ -248,18 +274,21 @@ impl Physics {
         self.robots.map(|h| self.state(h))
     }
 
-    /// Robot `i`'s actual wheel speeds (the motors' state, lagging the commands), or `None`.
+    /// The wheel speeds robot `i`'s motors were last told to hold (cut to their limit), or
+    /// `None`.
     pub fn wheel_speeds(&self, i: usize) -> Option<WheelSpeeds> {
         self.wheels.get(i).copied()
     }
 
-    /// Puts the ball at `pos` moving at `vel`, without spin. Non-finite components count as 0.
+    /// Puts the ball at `pos` moving at `vel`, without spin (so it slides before it rolls, as a
+    /// ball FIRASim places does). Non-finite components count as 0.
     pub fn place_ball(&mut self, pos: Vec2, vel: Vec2) {
         let body = &mut self.world.bodies[self.ball];
         body.set_enabled(true);
         body.set_position(Pose::new(to_rapier(pos), 0.0), true);
         body.set_linvel(to_rapier(vel), true);
         body.set_angvel(0.0, true);
+        self.ball_roll = Vec2::zeros();
     }
 
     /// Puts robot `i` at `pos` facing `heading`, at rest with its motors stopped. Non-finite
@@ -274,47 +303,158 @@ impl Physics {
         self.wheels[i] = WheelSpeeds::STOP;
     }
 
-    /// Applies robot `i`'s wheel forces for one step of `h` seconds, as impulses: each wheel pulls
-    /// the body toward the wheel-implied speed and turn rate and cancels sideways sliding, within
-    /// the tyre's friction circle.
+    /// Applies robot `i`'s wheel and caster forces for one step of `h` seconds, as impulses. Each
+    /// wheel's servo pulls its ground speed toward its command, within the motor's force and the
+    /// tyre's friction ellipse, and cancels sideways sliding within the same ellipse; the casters
+    /// then drag against forward motion without reversing it.
     fn drive(&mut self, i: usize, h: f32, drive_gain: f32) {
-        let model = self.config.robot;
-        let (v_target, omega_target) = model.body_from_wheels(self.wheels[i]);
+        let c = &self.config;
+        let model = c.robot;
         let body = &mut self.world.bodies[self.robots[i]];
-        let (c, s) = (body.rotation().cos(), body.rotation().sin());
-        let (forward, left) = (Vector::new(c, s), Vector::new(-s, c));
+        let (cos, sin) = (body.rotation().cos(), body.rotation().sin());
+        let (forward, left) = (Vector::new(cos, sin), Vector::new(-sin, cos));
         let vel = body.linvel();
+        let (v_forward, v_side, omega) = (vel.dot(forward), vel.dot(left), body.angvel());
         let m = model.mass;
         let inertia = m * ROBOT_SIZE * ROBOT_SIZE / 6.0;
-        let half_base = model.wheel_base / 2.0;
-        let push = m * (v_target - vel.dot(forward)) * drive_gain;
-        let twist = inertia * (omega_target - body.angvel()) * drive_gain / half_base;
-        let slide = -m * vel.dot(left) / 2.0;
-        let limit = self.config.tyre_grip.max(0.0) * GRAVITY * m / 2.0 * h;
+        let half_track = model.wheel_base / 2.0;
+        let w = self.wheels[i];
+        let r = model.wheel_radius;
+        let weight = m * c.gravity.max(0.0) * h;
+        let share = c.wheel_load_share.clamp(0.0, 0.5);
+        let caster = c.caster_friction.max(0.0) * (1.0 - 2.0 * share) * weight;
+        // The motors hold their speed against the casters' drag as a velocity constraint would.
+        let expected_drag = if v_forward.abs() > 1e-4 { -v_forward.signum() * caster } else { 0.0 };
+        let left_gap = w.left * r - (v_forward - omega * half_track);
+        let right_gap = w.right * r - (v_forward + omega * half_track);
+        let push = m * (left_gap + right_gap) / 2.0 * drive_gain - expected_drag;
+        let twist = inertia * (right_gap - left_gap) / model.wheel_base * drive_gain / model.wheel_base;
+        let motor = (c.motor_max_torque.max(0.0) / r.max(1e-6)) * h;
+        let slide = -m * v_side / 2.0;
         let mut long = 0.0;
         let mut lateral = 0.0;
         let mut torque = 0.0;
-        for (sign, wheel_long) in [(-1.0, push / 2.0 - twist / 2.0), (1.0, push / 2.0 + twist / 2.0)] {
-            let norm = (wheel_long * wheel_long + slide * slide).sqrt();
-            let scale = if norm > limit { limit / norm } else { 1.0 };
-            long += wheel_long * scale;
-            lateral += slide * scale;
-            torque += sign * wheel_long * scale * half_base;
+        for (sign, wanted) in [(-1.0, push / 2.0 - twist), (1.0, push / 2.0 + twist)] {
+            let load = share * weight;
+            let grip_forward = c.tyre_grip_forward.max(0.0) * load;
+            let driven = wanted.clamp(-motor, motor).clamp(-grip_forward, grip_forward);
+            let sideways = slide.clamp(-c.tyre_grip_sideways.max(0.0) * load, c.tyre_grip_sideways.max(0.0) * load);
+            long += driven;
+            lateral += sideways;
+            torque += sign * driven * half_track;
         }
+        let coasting = v_forward + long / m;
+        long -= coasting.signum() * caster.min(m * coasting.abs());
+        // The wheels' own spin takes part of every change of speed while they roll.
+        let rolling = m / (m + c.wheel_spin_mass.max(0.0));
         if long.is_finite() && lateral.is_finite() && torque.is_finite() {
-            body.apply_impulse(forward * long + left * lateral, true);
+            body.apply_impulse(forward * (long * rolling) + left * lateral, true);
             body.apply_torque_impulse(torque, true);
         }
     }
 
-    /// Slows the ball by the constant rolling deceleration over `h` seconds, never reversing it.
+    /// Advances the ball's contact with the floor by `h` seconds: sliding friction brings its
+    /// velocity and its rolling speed together (a solid sphere: the velocity loses 2/7 of the
+    /// slip, the spin gains 5/7), then a rolling ball slows by the constant deceleration and stops
+    /// dead below the stop speed.
     fn roll_ball(&mut self, h: f32) {
+        let c = &self.config;
         let body = &mut self.world.bodies[self.ball];
-        let vel = body.linvel();
-        let speed = vel.length();
-        let dv = (self.config.ball_rolling_decel.max(0.0) * h).min(speed);
+        let mut vel = from_rapier(body.linvel());
+        let slip = vel - self.ball_roll;
+        let slip_speed = slip.norm();
+        let closing = 3.5 * c.ball_floor_friction.max(0.0) * c.gravity.max(0.0) * h;
+        if slip_speed > 0.0 {
+            if slip_speed <= closing {
+                vel -= slip / 3.5;
+                self.ball_roll = vel;
+            } else {
+                let dir = slip / slip_speed;
+                vel -= dir * (closing / 3.5);
+                self.ball_roll += dir * (closing * 2.5 / 3.5);
+            }
+        }
+        let speed = vel.norm();
+        let dv = (c.ball_rolling_decel.max(0.0) * h).min(speed);
         if speed > 0.0 && dv > 0.0 {
-            body.set_linvel(vel * (1.0 - dv / speed), true);
+            vel *= 1.0 - dv / speed;
+            let roll = self.ball_roll.norm();
+            self.ball_roll *= 1.0 - dv.min(roll) / roll.max(1e-9);
+        }
+        if vel.norm() < c.ball_stop_speed {
+            vel = Vec2::zeros();
+            self.ball_roll = Vec2::zeros();
+        }
+        if vel.x.is_finite() && vel.y.is_finite() {
+            body.set_linvel(to_rapier(vel), true);
+        } else {
+            self.ball_roll = Vec2::zeros();
+        }
+    }
+
+    /// After a step in which a contact pushed the ball back against its motion (a bounce), keeps
+    /// only [`PhysicsConfig::ball_bounce_spin_kept`] of its rolling spin along the push.
+    fn bounce_spin(&mut self, before: Vec2) {
+        let after = from_rapier(self.world.bodies[self.ball].linvel());
+        let change = after - before;
+        let size = change.norm();
+        if size < 1e-4 || !size.is_finite() {
+            return;
+        }
+        let normal = change / size;
+        if before.dot(&normal) < 0.0 {
+            let along = self.ball_roll.dot(&normal);
+            if along < 0.0 {
+                let kept = self.config.ball_bounce_spin_kept.clamp(0.0, 1.0);
+                self.ball_roll -= normal * (along * (1.0 - kept));
+            }
+        }
+    }
+
+    /// The speed a ball pinched between two bodies (a robot and a wall, or two robots) may leave
+    /// with, or `None` if it is not pinched: it rolls between them, so no faster than the
+    /// fastest robot face it touches. A planar contact model has no such rolling constraint and
+    /// squirts a pinched ball out like a wedge. Taken before the step, while the contacts hold.
+    fn pinch_limit(&self) -> Option<f32> {
+        const TOUCH: f32 = 0.003;
+        let b = from_rapier(self.world.bodies[self.ball].translation());
+        let reach = BALL_RADIUS + TOUCH;
+        let (ax, ay) = (b.x.abs(), b.y.abs());
+        let side = ay >= HALF_WIDTH - reach;
+        let beside_goal = ax >= HALF_LENGTH - reach && ay >= GOAL_WIDTH / 2.0 - reach;
+        let in_goal = ax > HALF_LENGTH && (ay >= GOAL_WIDTH / 2.0 - reach || ax >= HALF_LENGTH + GOAL_DEPTH - reach);
+        let corner = ax + ay >= HALF_LENGTH + HALF_WIDTH - CORNER_LEG - reach * core::f32::consts::SQRT_2;
+        let mut contacts = usize::from(side) + usize::from(beside_goal || in_goal) + usize::from(corner);
+        let mut fastest: f32 = 0.0;
+        for &handle in &self.robots {
+            let robot = &self.world.bodies[handle];
+            let centre = from_rapier(robot.translation());
+            let (c, s) = (robot.rotation().cos(), robot.rotation().sin());
+            let d = b - centre;
+            let local = Vec2::new(c * d.x + s * d.y, -s * d.x + c * d.y);
+            let half = ROBOT_SIZE / 2.0;
+            let nearest = Vec2::new(local.x.clamp(-half, half), local.y.clamp(-half, half));
+            if (local - nearest).norm() <= reach {
+                contacts += 1;
+                let arm = Vec2::new(c * nearest.x - s * nearest.y, s * nearest.x + c * nearest.y);
+                let omega = robot.angvel();
+                let point = from_rapier(robot.linvel()) + Vec2::new(-omega * arm.y, omega * arm.x);
+                fastest = fastest.max(point.norm());
+            }
+        }
+        (contacts >= 2).then_some(fastest)
+    }
+
+    /// Slows a ball that was pinched before the step to its [`pinch_limit`](Self::pinch_limit),
+    /// if it left faster than that (and faster than it came in).
+    fn limit_pinched_ball(&mut self, limit: Option<f32>) {
+        let Some(limit) = limit else { return };
+        let v = from_rapier(self.world.bodies[self.ball].linvel());
+        let speed = v.norm();
+        if speed > limit && speed > 0.3 && speed.is_finite() {
+            let k = limit / speed;
+            self.world.bodies[self.ball].set_linvel(to_rapier(v * k), true);
+            self.ball_roll *= k;
         }
     }
 
@@ -344,12 +484,11 @@ impl Physics {
 }
 
 /// Adds the static colliders: side walls, end walls beside the goal mouths (which also form the
-/// goals' side walls), goal back walls and corner triangles. Their material is chosen so that
-/// rapier's averaging with a robot's gives exactly `robot_wall_*` (exact while
-/// `2 · robot_wall ≥ robot_robot`, else the wall's own value is clamped to 0).
+/// goals' side walls), goal back walls and corner triangles, all of the ball's restitution and
+/// the robots' friction.
 fn build_walls(world: &mut PhysicsWorld, config: &PhysicsConfig) {
-    let friction = (2.0 * config.robot_wall_friction - config.robot_robot_friction).max(0.0);
-    let restitution = (2.0 * config.robot_wall_restitution - config.robot_robot_restitution).max(0.0);
+    let friction = config.robot_friction.max(0.0);
+    let restitution = config.ball_wall_restitution.max(0.0);
     let t = WALL_COLLIDER_THICKNESS;
     let outer_x = HALF_LENGTH + GOAL_DEPTH + t;
     let mut walls = Vec::with_capacity(16);
@@ -370,17 +509,12 @@ fn build_walls(world: &mut PhysicsWorld, config: &PhysicsConfig) {
             walls.push(ColliderBuilder::triangle(corner, b, c));
         }
         let back = Vector::new(sx * (HALF_LENGTH + GOAL_DEPTH + t / 2.0), 0.0);
-        world.insert_collider(
-            ColliderBuilder::cuboid(t / 2.0, mouth)
-                .translation(back)
-                .friction(friction)
-                .restitution(config.goal_restitution.max(0.0))
-                .restitution_combine_rule(CoefficientCombineRule::GeometricMean),
-            None,
-        );
+        walls.push(ColliderBuilder::cuboid(t / 2.0, mouth).translation(back));
     }
     for wall in walls {
-        world.insert_collider(wall.friction(friction).restitution(restitution), None);
+        let wall =
+            wall.friction(friction).restitution(restitution).restitution_combine_rule(CoefficientCombineRule::Min);
+        world.insert_collider(wall, None);
     }
 }
 
@@ -447,7 +581,7 @@ mod tests {
         for heading in [0.0f32, 0.7, -2.5] {
             let start = Vec2::new(-0.25, 0.1) - 0.25 * Vec2::new(heading.cos(), heading.sin());
             let mut p = field_with(start, heading);
-            run(&mut p, only_robot_0(wheels(30.0, 30.0)), 30);
+            run(&mut p, only_robot_0(wheels(30.0, 30.0)), 60);
             let r = robot(&p, 0);
             let dir = Vec2::new(heading.cos(), heading.sin());
             assert!((r.vel.norm() - 0.6).abs() < 0.02, "speed {}", r.vel.norm());
@@ -465,7 +599,7 @@ mod tests {
         let r = robot(&p, 0);
         assert!(r.heading > 0.2 && r.omega > 3.0, "{r:?}");
         let mut p = field_with(Vec2::zeros(), 0.0);
-        run(&mut p, only_robot_0(wheels(30.0, 20.0)), 12);
+        run(&mut p, only_robot_0(wheels(30.0, 20.0)), 40);
         let r = robot(&p, 0);
         assert!(r.heading < -0.2 && r.pos.y < 0.0 && r.pos.x > 0.05, "{r:?}");
     }
@@ -492,7 +626,7 @@ mod tests {
         let b = p.ball();
         assert!(max_y <= HALF_WIDTH - BALL_RADIUS + 0.002, "max y {max_y}");
         assert!(max_y > HALF_WIDTH - BALL_RADIUS - 0.001, "bounced early at {max_y}");
-        assert!(b.vel.y < -0.4 && b.vel.y > -1.0, "rebound {:?}", b.vel);
+        assert!(b.vel.y < -0.1 && b.vel.y > -0.6, "rebound {:?}", b.vel);
         assert!(b.pos.y < 0.6);
     }
 
@@ -505,43 +639,46 @@ mod tests {
                 p.step_frame(&[WheelSpeeds::STOP; NUM_ROBOTS], DT);
                 assert!(p.ball().pos.x < 0.2, "ball went through: {:?}", p.ball());
             }
-            assert!(p.ball().vel.x < 0.0 && robot(&p, 0).pos.x > 0.2);
+            assert!(p.ball().pos.x < robot(&p, 0).pos.x, "{:?}", p.ball());
         }
     }
 
     #[test]
-    fn ball_shot_into_the_goal_stays_in_the_goal_box() {
+    fn ball_shot_into_the_goal_stays_inside_the_goal_box_until_it_bounces_out() {
         for y in [0.0, 0.15, -0.17] {
             let mut p = field_with(Vec2::new(0.3, 0.3), 0.0);
             p.place_ball(Vec2::new(-0.4, y), Vec2::new(-2.0, 0.0));
+            let mut entered = false;
             for _ in 0..180 {
                 p.step_frame(&[WheelSpeeds::STOP; NUM_ROBOTS], DT);
                 let b = p.ball().pos;
                 if b.x < -HALF_LENGTH {
+                    entered |= b.x < -HALF_LENGTH - BALL_RADIUS;
                     assert!(b.x >= -HALF_LENGTH - GOAL_DEPTH + BALL_RADIUS - 0.002, "{b:?}");
                     assert!(b.y.abs() <= GOAL_WIDTH / 2.0 - BALL_RADIUS + 0.002, "{b:?}");
                 }
             }
-            assert!(p.ball().pos.x < -HALF_LENGTH, "ended at {:?}", p.ball().pos);
+            assert!(entered, "the ball never went wholly into the goal");
+            assert!(p.ball().pos.x > -HALF_LENGTH - BALL_RADIUS, "the back wall sends it out: {:?}", p.ball().pos);
         }
     }
 
     #[test]
-    fn ball_kicked_at_one_metre_per_second_rolls_one_to_two_metres() {
+    fn a_ball_launched_without_spin_slides_to_five_sevenths_then_rolls_to_a_stop() {
         let mut p = field_with(Vec2::new(0.0, -0.4), 0.0);
-        p.place_ball(Vec2::new(-0.5, 0.2), Vec2::new(1.0, 0.0));
-        let mut distance = 0.0;
-        for _ in 0..600 {
-            let before = p.ball().pos;
+        p.place_ball(Vec2::new(-0.6, 0.2), Vec2::new(0.5, 0.0));
+        run(&mut p, [WheelSpeeds::STOP; NUM_ROBOTS], 6);
+        let rolling = p.ball().vel.x;
+        assert!((rolling - 0.5 * 5.0 / 7.0).abs() < 0.01, "rolls at {rolling}");
+        let start = p.ball().pos.x;
+        let mut frames = 0;
+        while p.ball().vel.norm() > 0.0 && frames < 600 {
             p.step_frame(&[WheelSpeeds::STOP; NUM_ROBOTS], DT);
-            let b = p.ball();
-            distance += (b.pos - before).norm();
-            if b.pos.x > 0.5 {
-                p.place_ball(b.pos - Vec2::new(1.0, 0.0), b.vel);
-            }
+            frames += 1;
         }
-        assert!(p.ball().vel.norm() == 0.0, "still rolling {:?}", p.ball().vel);
-        assert!((1.0..2.0).contains(&distance), "rolled {distance} m");
+        let expected = rolling * rolling / (2.0 * PhysicsConfig::default().ball_rolling_decel);
+        let rolled = p.ball().pos.x - start;
+        assert!((rolled - expected).abs() < 0.03, "rolled {rolled} m, constant deceleration says {expected}");
     }
 
     /// Whether every corner of robot `r` is on the field or in a goal, within 3 mm.
@@ -589,22 +726,21 @@ mod tests {
     fn robot_pushes_the_ball() {
         let mut p = field_with(Vec2::new(-0.3, 0.0), 0.0);
         p.place_ball(Vec2::new(-0.2, 0.0), Vec2::zeros());
-        run(&mut p, only_robot_0(wheels(20.0, 20.0)), 60);
+        run(&mut p, only_robot_0(wheels(20.0, 20.0)), 90);
         let b = p.ball();
-        assert!(b.pos.x > 0.1 && b.vel.x > 0.2, "ball {b:?}");
+        assert!(b.pos.x > 0.05 && b.vel.x > 0.2, "ball {b:?}");
         assert!(b.pos.x > robot(&p, 0).pos.x + HALF_ROBOT + BALL_RADIUS - 0.005);
     }
 
     #[test]
-    fn robot_driven_into_a_stopped_robot_shoves_it() {
+    fn a_robot_at_full_speed_cannot_shove_one_that_brakes() {
         for victim_heading in [0.0, PI / 2.0] {
-            let mut p = field_with(Vec2::new(-0.3, 0.0), 0.0);
-            p.place_robot(1, Vec2::new(0.0, 0.0), victim_heading);
-            run(&mut p, only_robot_0(wheels(60.0, 60.0)), 45);
+            let mut p = field_with(Vec2::new(-0.65, 0.0), 0.0);
+            p.place_robot(1, Vec2::new(-0.1, 0.0), victim_heading);
+            run(&mut p, only_robot_0(wheels(60.0, 60.0)), 150);
             let (pusher, victim) = (robot(&p, 0), robot(&p, 1));
-            assert!(victim.pos.x > 0.05, "victim at {:?}", victim.pos);
-            assert!(victim.vel.x < 0.75 * PhysicsConfig::default().robot.max_speed());
-            assert!(victim.pos.x - pusher.pos.x > ROBOT_SIZE - 0.005);
+            assert!(victim.pos.x < 0.0, "victim shoved to {:?} in 1.6 s of pushing", victim.pos);
+            assert!(victim.pos.x - pusher.pos.x > ROBOT_SIZE - 0.005, "{pusher:?} {victim:?}");
         }
     }
 

@@ -1,11 +1,33 @@
-//! The simulator's referee: the match clock, goals, penalties, goal kicks, free balls and
-//! kick-offs, robots put back inside the walls, judged with coach-core's rules on what the physics says each frame.
+//! The simulator's referee, after VSSReferee (2862742) as it judges a 3 v 3 match: the match
+//! clock, goals, the crowding fouls, the stuck ball, kick-offs, and robots put back inside the
+//! walls, judged on what the physics says each frame.
 //!
 //! The referee sees a [`Snapshot`] (absolute coordinates) after every frame and answers with the
-//! [`Restart`] it calls, if any; the match then places both teams with coach-core's placements.
-//! Every call is logged as an [`Event`] with its match time. Yellow defends −x in the first half
-//! unless configured otherwise; the teams change sides at half time, and the team that did not
-//! kick off the first half kicks off the second.
+//! [`Restart`] it calls, if any; the match then places both teams with coach-core's placements
+//! (refused and replaced by the referee's own when two robots would stand too close, see
+//! [`super::judging`]). Every call is logged as an [`Event`] with its match time.
+//!
+//! **As VSSReferee does:**
+//! - The clock runs only while the ball is in play: a half is 300 s of play.
+//! - Goals and the crowding fouls are judged per play in a goal area ([`super::area_play`]): two
+//!   robots of a team in its own area with the ball is a penalty kick, two in the opponent's a
+//!   goal kick, called after 3 s of it or when the ball leaves the area; a goal scored in a play
+//!   marked for a penalty stands, one marked for a goal kick does not.
+//! - A ball slower than 0.1 m/s for 5 s is stuck (the count restarts when it crosses an area's
+//!   edge): a free ball at its quadrant's mark, or inside a goal area a penalty kick against the
+//!   defenders unless both teams have a robot within 0.1125 m of it.
+//! - The team that conceded kicks off.
+//!
+//! **Deliberate differences** (each a configuration or a fact of a simulator without people):
+//! - The teams change sides at half time, as the rules say ([`RefereeConfig::swap_sides_at_half`];
+//!   VSSReferee never swaps, and `coach sim-server` turns this off to play like it).
+//! - Yellow kicks off the first half and blue the second (VSSReferee draws the first at random).
+//! - Play resumes the frame after a restart is placed: VSSReferee's 4 s (8 s after a goal) of
+//!   placement and 4 s of STOP pass in no time, which the clock does not count anyway.
+//! - A ball that leaves the field (squeezed over a wall) is a free ball at once, and a robot
+//!   outside the walls is put back; VSSReferee has neither.
+//! - Ball speeds are the physics' own; VSSReferee estimates them from vision with a Kalman filter.
+//! - No overtime or shoot-out: a match is two halves.
 
 use coach_core::field::{self, Goal, Quadrant, Side, Vec2};
 use coach_core::placement::Situation;
@@ -13,20 +35,27 @@ use coach_core::rules;
 use coach_core::world::{ROBOTS_PER_TEAM, TeamColor};
 use serde::Serialize;
 
-/// How the referee runs a match. Times in seconds, lengths in metres.
+use super::area_play::{AreaPlay, AreaSight, Called, Verdict};
+
+/// How the referee runs a match. Times in seconds, lengths in metres, speeds in m/s.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
+#[serde(default)]
 pub struct RefereeConfig {
-    /// Length of each half (VSSS: 300 s).
+    /// Length of each half, seconds of play (VSSS: 300 s).
     pub half_secs: f32,
     /// Length of one frame (vision runs at 60 Hz).
     pub frame_dt: f32,
-    /// A ball that stays within [`stuck_radius`](Self::stuck_radius) of one point this long is
-    /// stuck: free ball (or a penalty inside a goal area).
+    /// A ball slower than [`stuck_speed`](Self::stuck_speed) this long is stuck (VSSReferee: 5 s).
     pub stuck_secs: f32,
-    /// How far the ball must move to count as progress.
-    pub stuck_radius: f32,
+    /// The speed below which the ball counts as stopped (VSSReferee: 0.1 m/s).
+    pub stuck_speed: f32,
+    /// A ball stuck in a goal area is a free ball, not a penalty, when both teams have a robot
+    /// this close to it, centre to centre (VSSReferee: 1.5 robot sizes, 0.1125 m).
+    pub stuck_contest_radius: f32,
     /// Whether yellow defends −x in the first half.
     pub yellow_starts_left: bool,
+    /// Whether the teams change sides at half time (the rules: yes; VSSReferee: no).
+    pub swap_sides_at_half: bool,
 }
 
 impl Default for RefereeConfig {
@@ -34,9 +63,11 @@ impl Default for RefereeConfig {
         RefereeConfig {
             half_secs: 300.0,
             frame_dt: 1.0 / 60.0,
-            stuck_secs: 10.0,
-            stuck_radius: 0.05,
+            stuck_secs: 5.0,
+            stuck_speed: 0.1,
+            stuck_contest_radius: 1.5 * field::ROBOT_SIZE,
             yellow_starts_left: true,
+            swap_sides_at_half: true,
         }
     }
 }
@@ -59,11 +90,15 @@ pub enum EventKind {
     PenaltyKick {
         /// The team that committed the foul.
         against: TeamColor,
+        /// Why.
+        cause: FoulCause,
     },
     /// A goal kick for `to` (the other team's attack fault).
     GoalKick {
         /// The team that takes it.
         to: TeamColor,
+        /// Why.
+        cause: FoulCause,
     },
     /// A free ball at the mark of an absolute quadrant (1–4).
     FreeBall {
@@ -79,14 +114,47 @@ pub enum EventKind {
         /// Its id.
         id: u8,
     },
+    /// The teams' placements for a restart put two robots closer than VSSReferee allows; both
+    /// teams were placed at the referee's defaults instead (VSSReferee halts for a person).
+    PlacementRefused {
+        /// The first robot's team.
+        team_a: TeamColor,
+        /// The first robot's id.
+        id_a: u8,
+        /// The second robot's team.
+        team_b: TeamColor,
+        /// The second robot's id.
+        id_b: u8,
+    },
     /// The match is over.
     FullTime,
+}
+
+/// Why a penalty kick or a goal kick was called.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FoulCause {
+    /// Two robots of a team crowded an area with the ball for 3 s.
+    CrowdingHeld,
+    /// Two robots of a team crowded an area during a play that has now ended.
+    Crowding,
+    /// The ball stayed stuck in a goal area with only one team near it.
+    StuckBall,
+}
+
+impl From<Called> for FoulCause {
+    fn from(c: Called) -> FoulCause {
+        match c {
+            Called::Held => FoulCause::CrowdingHeld,
+            Called::PlayEnded => FoulCause::Crowding,
+        }
+    }
 }
 
 /// One call, with the match time it was made at.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Event {
-    /// Seconds since kick-off of the first half.
+    /// Seconds of play since kick-off of the first half.
     pub time: f32,
     /// What was called.
     pub kind: EventKind,
@@ -97,6 +165,8 @@ pub struct Event {
 pub struct Snapshot {
     /// The ball's position.
     pub ball: Vec2,
+    /// The ball's velocity.
+    pub ball_vel: Vec2,
     /// Yellow robots' positions by id.
     pub yellow: [Vec2; ROBOTS_PER_TEAM],
     /// Blue robots' positions by id.
@@ -124,8 +194,10 @@ pub struct Referee {
     penalties: [u16; 2],
     attack_faults: [u16; 2],
     free_balls: u16,
-    anchor: Vec2,
+    /// Play in the goal area in front of the −x goal, then the +x goal.
+    areas: [AreaPlay; 2],
     still_for: f32,
+    still_in_area: Option<usize>,
     longest_still: f32,
     finished: bool,
     events: Vec<Event>,
@@ -137,6 +209,9 @@ fn index(color: TeamColor) -> usize {
         TeamColor::Blue => 1,
     }
 }
+
+/// The absolute goals, −x first.
+const GOALS: [Goal; 2] = [Goal::Own, Goal::Opponent];
 
 impl Referee {
     /// A referee at the first kick-off (yellow kicks off), which it logs.
@@ -152,8 +227,9 @@ impl Referee {
             penalties: [0; 2],
             attack_faults: [0; 2],
             free_balls: 0,
-            anchor: Vec2::zeros(),
+            areas: [AreaPlay::default(); 2],
             still_for: 0.0,
+            still_in_area: None,
             longest_still: 0.0,
             finished: false,
             events: Vec::new(),
@@ -174,8 +250,19 @@ impl Referee {
         }
     }
 
-    /// Match time, seconds.
+    /// The team defending the goal at −x (`area` 0) or +x (`area` 1).
+    fn defender_of(&self, area: usize) -> TeamColor {
+        let left = if area == 0 { Side::Left } else { Side::Right };
+        if self.yellow_side == left { TeamColor::Yellow } else { TeamColor::Blue }
+    }
+
+    /// Match time: seconds of play since the first kick-off.
     pub fn time(&self) -> f32 {
+        self.time
+    }
+
+    /// Seconds the ball has been in play: the match clock, which stops while play is stopped.
+    pub fn play_seconds(&self) -> f32 {
         self.time
     }
 
@@ -204,7 +291,7 @@ impl Referee {
         self.penalties[index(color)]
     }
 
-    /// Attack faults called against `color`.
+    /// Attack faults (goal kicks against) called against `color`.
     pub fn attack_faults(&self, color: TeamColor) -> u16 {
         self.attack_faults[index(color)]
     }
@@ -214,8 +301,8 @@ impl Referee {
         self.free_balls
     }
 
-    /// The longest time so far that the ball stayed within [`RefereeConfig::stuck_radius`] of one
-    /// point without a restart, seconds: at most [`RefereeConfig::stuck_secs`] plus one frame.
+    /// The longest time so far that the ball stayed slower than [`RefereeConfig::stuck_speed`]
+    /// without a restart, seconds: at most [`RefereeConfig::stuck_secs`] plus one frame.
     pub fn longest_stall_secs(&self) -> f32 {
         self.longest_still
     }
@@ -235,18 +322,15 @@ impl Referee {
         &self.config
     }
 
-    fn team_positions(&self, snap: &Snapshot, color: TeamColor) -> (Vec2, [Vec2; ROBOTS_PER_TEAM]) {
-        let side = self.side(color);
-        let robots = match color {
-            TeamColor::Yellow => snap.yellow,
-            TeamColor::Blue => snap.blue,
-        };
-        (side.to_team(snap.ball), robots.map(|p| side.to_team(p)))
+    /// Logs that a restart's placements were refused for the robots `a` and `b` (team, id).
+    pub fn refuse_placement(&mut self, a: (TeamColor, usize), b: (TeamColor, usize)) {
+        self.log(EventKind::PlacementRefused { team_a: a.0, id_a: a.1 as u8, team_b: b.0, id_b: b.1 as u8 });
     }
 
-    fn restart(&mut self, kicker: Option<TeamColor>, situation: Situation, ball: Vec2) -> Option<Restart> {
-        self.anchor = ball;
+    fn restart(&mut self, kicker: Option<TeamColor>, situation: Situation) -> Option<Restart> {
         self.still_for = 0.0;
+        self.still_in_area = None;
+        self.areas.iter_mut().for_each(AreaPlay::reset);
         Some(Restart { kicker, situation })
     }
 
@@ -264,56 +348,86 @@ impl Referee {
                 return None;
             }
             self.half = 2;
-            self.yellow_side = self.yellow_side.other();
+            if self.config.swap_sides_at_half {
+                self.yellow_side = self.yellow_side.other();
+            }
             self.log(EventKind::HalfTime);
             self.log(EventKind::KickOff { kicker: TeamColor::Blue });
-            return self.restart(Some(TeamColor::Blue), Situation::KickOff, Vec2::zeros());
+            return self.restart(Some(TeamColor::Blue), Situation::KickOff);
         }
-        let (yellow_ball, _) = self.team_positions(snap, TeamColor::Yellow);
-        if let Some(goal) = rules::goal_entered(yellow_ball) {
-            let scorer = if goal == Goal::Opponent { TeamColor::Yellow } else { TeamColor::Blue };
-            self.goals[index(scorer)] += 1;
-            self.log(EventKind::Goal { scorer });
-            self.log(EventKind::KickOff { kicker: scorer.other() });
-            return self.restart(Some(scorer.other()), Situation::KickOff, Vec2::zeros());
-        }
-        for color in [TeamColor::Yellow, TeamColor::Blue] {
-            let (ball, robots) = self.team_positions(snap, color);
-            if rules::penalty_condition(ball, &robots) {
-                return self.call_penalty(color, snap.ball);
-            }
-            if rules::attack_fault_condition(ball, &robots) {
-                self.attack_faults[index(color)] += 1;
-                self.log(EventKind::GoalKick { to: color.other() });
-                return self.restart(Some(color.other()), Situation::GoalKick, snap.ball);
+        for area in 0..2 {
+            if let Some(restart) = self.judge_area(area, snap) {
+                return Some(restart);
             }
         }
         let escaped = !field::in_playing_field(snap.ball)
             && !field::in_goal(snap.ball, Goal::Own)
             && !field::in_goal(snap.ball, Goal::Opponent);
-        if (snap.ball - self.anchor).norm() > self.config.stuck_radius && !escaped {
-            self.anchor = snap.ball;
+        if escaped {
+            return self.free_ball(snap.ball);
+        }
+        self.judge_stuck(snap)
+    }
+
+    fn judge_area(&mut self, area: usize, snap: &Snapshot) -> Option<Restart> {
+        let goal = GOALS[area];
+        let defender = self.defender_of(area);
+        let (own, other) = match defender {
+            TeamColor::Yellow => (snap.yellow, snap.blue),
+            TeamColor::Blue => (snap.blue, snap.yellow),
+        };
+        let ball_in_goal = rules::goal_entered(snap.ball) == Some(goal);
+        let sight = AreaSight {
+            ball_in_area: field::in_goal_area(snap.ball, goal) && !ball_in_goal,
+            ball_in_goal,
+            defenders: rules::robots_in_area(&own, goal),
+            attackers: rules::robots_in_area(&other, goal),
+        };
+        match self.areas[area].observe(sight, self.config.frame_dt)? {
+            Verdict::Goal => {
+                let scorer = defender.other();
+                self.goals[index(scorer)] += 1;
+                self.log(EventKind::Goal { scorer });
+                self.log(EventKind::KickOff { kicker: defender });
+                self.restart(Some(defender), Situation::KickOff)
+            }
+            Verdict::PenaltyKick(called) => self.call_penalty(defender, called.into()),
+            Verdict::GoalKick(called) => {
+                self.attack_faults[index(defender.other())] += 1;
+                self.log(EventKind::GoalKick { to: defender, cause: called.into() });
+                self.restart(Some(defender), Situation::GoalKick)
+            }
+        }
+    }
+
+    fn judge_stuck(&mut self, snap: &Snapshot) -> Option<Restart> {
+        let in_area = (0..2).find(|&a| field::in_goal_area(snap.ball, GOALS[a]));
+        let slow = snap.ball_vel.norm() <= self.config.stuck_speed;
+        if !slow || in_area != self.still_in_area {
             self.still_for = 0.0;
+            self.still_in_area = in_area;
             return None;
         }
         self.still_for += self.config.frame_dt;
         self.longest_still = self.longest_still.max(self.still_for);
-        if self.still_for < self.config.stuck_secs && !escaped {
+        if self.still_for < self.config.stuck_secs {
             return None;
         }
-        for color in [TeamColor::Yellow, TeamColor::Blue] {
-            let (ball, _) = self.team_positions(snap, color);
-            let (_, attackers) = self.team_positions(snap, color.other());
-            let attackers_in_area =
-                rules::robots_in_area(&attackers.map(|p| -p), Goal::Own) > 0 && field::in_goal_area(ball, Goal::Own);
-            if field::in_goal_area(ball, Goal::Own) && !attackers_in_area {
-                return self.call_penalty(color, snap.ball);
+        if let Some(area) = in_area {
+            let radius = self.config.stuck_contest_radius;
+            let near = |team: &[Vec2; ROBOTS_PER_TEAM]| team.iter().any(|p| (*p - snap.ball).norm() <= radius);
+            if !(near(&snap.yellow) && near(&snap.blue)) {
+                return self.call_penalty(self.defender_of(area), FoulCause::StuckBall);
             }
         }
-        let quadrant = Quadrant::of(snap.ball);
+        self.free_ball(snap.ball)
+    }
+
+    fn free_ball(&mut self, ball: Vec2) -> Option<Restart> {
+        let quadrant = Quadrant::of(ball);
         self.free_balls += 1;
         self.log(EventKind::FreeBall { quadrant: quadrant.number() });
-        self.restart(None, Situation::FreeBall(quadrant), quadrant.free_ball_mark())
+        self.restart(None, Situation::FreeBall(quadrant))
     }
 
     /// Robots outside the walls (squeezed through by a collision), each with the point inside
@@ -340,10 +454,10 @@ impl Referee {
         strays
     }
 
-    fn call_penalty(&mut self, against: TeamColor, ball: Vec2) -> Option<Restart> {
+    fn call_penalty(&mut self, against: TeamColor, cause: FoulCause) -> Option<Restart> {
         self.penalties[index(against)] += 1;
-        self.log(EventKind::PenaltyKick { against });
-        self.restart(Some(against.other()), Situation::PenaltyKick, ball)
+        self.log(EventKind::PenaltyKick { against, cause });
+        self.restart(Some(against.other()), Situation::PenaltyKick)
     }
 }
 
@@ -355,17 +469,33 @@ mod tests {
         RefereeConfig { half_secs: 2.0, ..RefereeConfig::default() }
     }
 
+    fn long() -> RefereeConfig {
+        RefereeConfig { half_secs: 100.0, ..RefereeConfig::default() }
+    }
+
     fn snapshot(ball: Vec2) -> Snapshot {
         Snapshot {
             ball,
+            ball_vel: Vec2::new(0.5, 0.0),
             yellow: [Vec2::new(-0.3, 0.3), Vec2::new(-0.3, 0.0), Vec2::new(-0.3, -0.3)],
             blue: [Vec2::new(0.3, 0.3), Vec2::new(0.3, 0.0), Vec2::new(0.3, -0.3)],
         }
     }
 
+    /// Observes `snap` until a restart or `frames` frames; the restart and the frames it took.
+    fn hold(r: &mut Referee, snap: &Snapshot, frames: usize) -> (Option<Restart>, usize) {
+        for k in 0..frames {
+            if let Some(x) = r.observe(snap) {
+                return (Some(x), k + 1);
+            }
+        }
+        (None, frames)
+    }
+
     #[test]
     fn a_goal_is_counted_and_the_conceding_team_kicks_off() {
         let mut r = Referee::new(config());
+        r.observe(&snapshot(Vec2::new(0.70, 0.0)));
         let restart = r.observe(&snapshot(Vec2::new(0.80, 0.0)));
         assert_eq!(restart, Some(Restart { kicker: Some(TeamColor::Blue), situation: Situation::KickOff }));
         assert_eq!(r.goals(TeamColor::Yellow), 1);
@@ -402,43 +532,73 @@ mod tests {
     }
 
     #[test]
-    fn two_defenders_in_the_area_with_the_ball_is_a_penalty() {
-        let mut r = Referee::new(config());
+    fn without_the_swap_sides_stay_as_vssreferee_keeps_them() {
+        let mut r = Referee::new(RefereeConfig { swap_sides_at_half: false, ..config() });
+        hold(&mut r, &snapshot(Vec2::zeros()), 130);
+        assert_eq!(r.half(), 2);
+        assert_eq!(r.side(TeamColor::Yellow), Side::Left);
+    }
+
+    fn crowded_yellow_area() -> Snapshot {
         let mut s = snapshot(Vec2::new(-0.70, 0.0));
         s.yellow[0] = Vec2::new(-0.72, 0.1);
         s.yellow[1] = Vec2::new(-0.66, -0.1);
-        let restart = r.observe(&s).unwrap();
-        assert_eq!(restart, Restart { kicker: Some(TeamColor::Blue), situation: Situation::PenaltyKick });
+        s
+    }
+
+    #[test]
+    fn two_defenders_in_the_area_with_the_ball_for_three_seconds_is_a_penalty() {
+        let mut r = Referee::new(long());
+        let (restart, frames) = hold(&mut r, &crowded_yellow_area(), 400);
+        assert_eq!(restart, Some(Restart { kicker: Some(TeamColor::Blue), situation: Situation::PenaltyKick }));
+        assert!((frames as f32 / 60.0 - 3.0).abs() < 0.05, "after {frames} frames");
         assert_eq!(r.penalties(TeamColor::Yellow), 1);
     }
 
     #[test]
-    fn two_attackers_in_the_opponent_area_give_a_goal_kick() {
-        let mut r = Referee::new(config());
+    fn one_frame_of_crowding_is_a_penalty_when_the_ball_leaves_the_area() {
+        let mut r = Referee::new(long());
+        assert_eq!(r.observe(&crowded_yellow_area()), None);
+        assert_eq!(r.observe(&snapshot(Vec2::new(-0.70, 0.05))), None);
+        let restart = r.observe(&snapshot(Vec2::new(-0.40, 0.05)));
+        assert_eq!(restart.map(|x| x.situation), Some(Situation::PenaltyKick));
+    }
+
+    #[test]
+    fn a_goal_scored_in_a_play_marked_for_a_penalty_stands() {
+        let mut r = Referee::new(long());
+        r.observe(&crowded_yellow_area());
+        let restart = r.observe(&snapshot(Vec2::new(-0.80, 0.0)));
+        assert_eq!(restart, Some(Restart { kicker: Some(TeamColor::Yellow), situation: Situation::KickOff }));
+        assert_eq!((r.goals(TeamColor::Blue), r.penalties(TeamColor::Yellow)), (1, 0));
+    }
+
+    #[test]
+    fn two_attackers_in_the_opponent_area_annul_their_goal_for_a_goal_kick() {
+        let mut r = Referee::new(long());
         let mut s = snapshot(Vec2::new(0.70, 0.0));
         s.yellow[0] = Vec2::new(0.66, 0.1);
         s.yellow[1] = Vec2::new(0.66, -0.1);
         s.blue = [Vec2::new(0.2, 0.0), Vec2::new(0.2, 0.3), Vec2::new(0.2, -0.3)];
+        assert_eq!(r.observe(&s), None);
+        s.ball = Vec2::new(0.80, 0.0);
         let restart = r.observe(&s).unwrap();
         assert_eq!(restart, Restart { kicker: Some(TeamColor::Blue), situation: Situation::GoalKick });
-        assert_eq!(r.attack_faults(TeamColor::Yellow), 1);
+        assert_eq!((r.attack_faults(TeamColor::Yellow), r.goals(TeamColor::Yellow)), (1, 0));
     }
 
     #[test]
-    fn a_stuck_ball_is_a_free_ball_at_its_quadrant_mark() {
-        let mut r = Referee::new(RefereeConfig { half_secs: 100.0, ..RefereeConfig::default() });
-        let s = snapshot(Vec2::new(-0.2, -0.5));
-        r.observe(&s);
-        let mut restart = None;
-        let mut frames = 0;
-        while restart.is_none() && frames < 2000 {
-            restart = r.observe(&s);
-            frames += 1;
-        }
+    fn a_ball_slower_than_a_tenth_for_five_seconds_is_a_free_ball_at_its_quadrant_mark() {
+        let mut r = Referee::new(long());
+        let mut s = snapshot(Vec2::new(-0.2, -0.5));
+        s.ball_vel = Vec2::new(0.09, 0.0);
+        let (restart, frames) = hold(&mut r, &s, 2000);
         assert_eq!(restart.unwrap().situation, Situation::FreeBall(Quadrant::Three));
-        assert!((frames as f32 / 60.0 - 10.0).abs() < 0.1, "after 10 s: {frames}");
+        assert!((frames as f32 / 60.0 - 5.0).abs() < 0.05, "after {frames} frames");
         assert_eq!(r.free_balls(), 1);
-        assert!((r.longest_stall_secs() - 10.0).abs() < 0.05, "stalled {} s", r.longest_stall_secs());
+        assert!((r.longest_stall_secs() - 5.0).abs() < 0.05, "stalled {} s", r.longest_stall_secs());
+        s.ball_vel = Vec2::new(0.11, 0.0);
+        assert_eq!(hold(&mut r, &s, 600).0, None, "a ball rolling at 0.11 m/s is not stuck");
     }
 
     #[test]
@@ -454,13 +614,26 @@ mod tests {
     }
 
     #[test]
-    fn a_ball_stuck_in_a_goal_area_is_a_penalty_against_its_defenders() {
-        let mut r = Referee::new(RefereeConfig { half_secs: 100.0, ..RefereeConfig::default() });
-        let s = snapshot(Vec2::new(0.70, 0.3));
-        let mut restart = None;
-        for _ in 0..700 {
-            restart = restart.or(r.observe(&s));
-        }
+    fn a_ball_stuck_in_a_goal_area_is_a_penalty_unless_both_teams_contest_it() {
+        let mut r = Referee::new(long());
+        let mut s = snapshot(Vec2::new(0.70, 0.3));
+        s.ball_vel = Vec2::zeros();
+        let (restart, _) = hold(&mut r, &s, 700);
         assert_eq!(restart.unwrap(), Restart { kicker: Some(TeamColor::Yellow), situation: Situation::PenaltyKick });
+        let mut r = Referee::new(long());
+        s.yellow[0] = Vec2::new(0.62, 0.3);
+        s.blue[0] = Vec2::new(0.70, 0.22);
+        let (restart, _) = hold(&mut r, &s, 700);
+        assert_eq!(restart.unwrap().situation, Situation::FreeBall(Quadrant::One));
+    }
+
+    #[test]
+    fn the_stuck_count_restarts_when_the_ball_crosses_an_area_edge() {
+        let mut r = Referee::new(long());
+        let mut s = snapshot(Vec2::new(0.55, 0.3));
+        s.ball_vel = Vec2::zeros();
+        assert_eq!(hold(&mut r, &s, 240).0, None);
+        s.ball = Vec2::new(0.62, 0.3);
+        assert_eq!(hold(&mut r, &s, 240).0, None, "4 s outside then 4 s inside is no stuck ball");
     }
 }

@@ -322,7 +322,8 @@ mod tests {
     fn a_penalty_committed_costs_thirty_five() {
         let mut env = balanced_env();
         env.arrange(|p| {
-            p.place_ball(Vec2::new(-0.66, 0.0), Vec2::zeros());
+            // Two robots in the area with the ball, which then leaves it: VSSReferee's call.
+            p.place_ball(Vec2::new(-0.66, 0.0), Vec2::new(1.0, 0.0));
             p.place_robot(0, Vec2::new(-0.71, 0.12), 0.0);
             p.place_robot(1, Vec2::new(-0.66, -0.14), 0.0);
         });

@@ -139,7 +139,7 @@ mod tests {
     use super::*;
     use crate::recording::{RecordingWriter, match_header, recorder::MatchRecorder};
     use crate::sim::game::{Match, MatchConfig};
-    use crate::sim::referee::{Event, EventKind, RefereeConfig};
+    use crate::sim::referee::{Event, EventKind, FoulCause, RefereeConfig};
     use crate::team::TeamSpec;
 
     #[test]
@@ -148,8 +148,8 @@ mod tests {
         for kind in [
             EventKind::KickOff { kicker: Yellow },
             EventKind::Goal { scorer: Blue },
-            EventKind::PenaltyKick { against: Yellow },
-            EventKind::GoalKick { to: Blue },
+            EventKind::PenaltyKick { against: Yellow, cause: FoulCause::Crowding },
+            EventKind::GoalKick { to: Blue, cause: FoulCause::Crowding },
             EventKind::FreeBall { quadrant: 3 },
             EventKind::HalfTime,
             EventKind::RobotPutBack { team: Blue, id: 2 },

@@ -102,7 +102,7 @@ pub struct EventView {
     /// Match seconds.
     pub time: f32,
     /// `kick_off`, `goal`, `penalty_kick`, `goal_kick`, `free_ball`, `half_time`,
-    /// `robot_put_back` or `full_time`.
+    /// `robot_put_back`, `placement_refused` or `full_time`.
     pub kind: String,
     /// The team the call is about (kicker, scorer, offender, ...), if any.
     pub team: Option<TeamColor>,
@@ -116,15 +116,20 @@ impl EventView {
         let (kind, team, text) = match event.kind {
             EventKind::KickOff { kicker } => ("kick_off", Some(kicker), format!("kick-off {}", name(kicker))),
             EventKind::Goal { scorer } => ("goal", Some(scorer), format!("goal {}", name(scorer))),
-            EventKind::PenaltyKick { against } => {
+            EventKind::PenaltyKick { against, .. } => {
                 ("penalty_kick", Some(against), format!("penalty kick against {}", name(against)))
             }
-            EventKind::GoalKick { to } => ("goal_kick", Some(to), format!("goal kick to {}", name(to))),
+            EventKind::GoalKick { to, .. } => ("goal_kick", Some(to), format!("goal kick to {}", name(to))),
             EventKind::FreeBall { quadrant } => ("free_ball", None, format!("free ball, quadrant {quadrant}")),
             EventKind::HalfTime => ("half_time", None, "half time".to_string()),
             EventKind::RobotPutBack { team, id } => {
                 ("robot_put_back", Some(team), format!("{} robot {id} put back", name(team)))
             }
+            EventKind::PlacementRefused { team_a, id_a, team_b, id_b } => (
+                "placement_refused",
+                None,
+                format!("placements refused: {} {id_a} and {} {id_b} too close", name(team_a), name(team_b)),
+            ),
             EventKind::FullTime => ("full_time", None, "full time".to_string()),
         };
         EventView { time: round(event.time), kind: kind.to_string(), team, text }
