@@ -6,7 +6,9 @@
 //! 0 on the opponent's. Its shaped reward is its rate of change, `(bp_t − bp_{t−dt}) / dt`, scaled
 //! and clipped as the paper's code does per frame (`0.08 · clip(4 · Δbp/dt, −1, 1)` in those units).
 //! Event terms are per event: +100 for a goal scored, −100 for a goal conceded, −35 for each
-//! penalty committed. [`RewardWeights::default`] holds the paper's values.
+//! penalty committed: the paper's values. [`RewardWeights::default`] holds them, plus one term the
+//! paper does not have: −10 for each attack fault (a goal kick given away), after the paper's code,
+//! which charges −10 a frame for it.
 //!
 //! ```
 //! use coach_core::field::Vec2;
@@ -22,7 +24,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::field::{FIELD_LENGTH, Goal, Vec2, distance_to_goal};
 
-/// Weights of the reward terms. Defaults are the paper's.
+/// Weights of the reward terms. Defaults are the paper's, plus the attack-fault term of its code.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RewardWeights {
     /// Weight of the clipped ball-potential gradient, per frame.

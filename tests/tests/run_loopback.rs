@@ -37,6 +37,10 @@ struct Harness {
 
 impl Harness {
     fn start() -> Harness {
+        Harness::start_with(false)
+    }
+
+    fn start_with(swap_at_half: bool) -> Harness {
         let commands = UdpSocket::bind("127.0.0.1:0").unwrap();
         commands.set_read_timeout(Some(Duration::from_secs(3))).unwrap();
         let placements = UdpSocket::bind("127.0.0.1:0").unwrap();
@@ -50,6 +54,7 @@ impl Harness {
             referee: Some("127.0.0.1:0".parse().unwrap()),
             placements: placement_addr,
             half_secs: 300.0,
+            swap_at_half,
             duration: Some(Duration::from_secs(60)),
             status_every: None,
         };
@@ -140,6 +145,16 @@ fn commands_follow_frames_stop_on_vision_loss_and_resume() {
 }
 
 #[test]
+fn no_vision_loss_is_counted_before_the_first_frame_but_the_robots_are_held() {
+    let h = Harness::start();
+    std::thread::sleep(Duration::from_millis(300));
+    assert!(!moving(&h.recv_command()), "stops are sent while vision has not started");
+    let (stats, _) = h.finish();
+    assert_eq!(stats.vision_losses, 0, "nothing was lost: vision never started");
+    assert!(stats.stops > 0);
+}
+
+#[test]
 fn halt_stops_the_robots_and_game_on_resumes() {
     let mut h = Harness::start();
     h.play_until_moving();
@@ -176,7 +191,7 @@ fn assert_placed(p: &VssRefPlacement, situation: Situation, kicking: bool, side:
 
 #[test]
 fn restarts_get_coach_core_placements_in_the_absolute_frame() {
-    let mut h = Harness::start();
+    let mut h = Harness::start_with(true);
     h.play_until_moving();
     let penalty = Restart { kind: RestartKind::PenaltyKick, kicker: Some(TeamColor::Yellow) };
     h.call(CallKind::Restart(penalty), Half::FirstHalf);
@@ -193,6 +208,16 @@ fn restarts_get_coach_core_placements_in_the_absolute_frame() {
     }
     let (stats, _) = h.finish();
     assert_eq!(stats.placements, 3);
+}
+
+#[test]
+fn sides_stay_in_the_second_half_unless_told_to_swap_as_vssreferee_never_swaps() {
+    let mut h = Harness::start();
+    h.play_until_moving();
+    let kickoff = Restart { kind: RestartKind::KickOff, kicker: Some(TeamColor::Blue) };
+    h.call(CallKind::Restart(kickoff), Half::SecondHalf);
+    assert_placed(&recv_placement(&h), Situation::KickOff, false, Side::Left);
+    h.finish();
 }
 
 #[test]

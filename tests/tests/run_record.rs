@@ -60,6 +60,7 @@ impl Session {
             referee: Some("127.0.0.1:0".parse().unwrap()),
             placements: placement_addr,
             half_secs: 300.0,
+            swap_at_half: true,
             duration: Some(Duration::from_secs(60)),
             status_every: None,
         };

@@ -1,4 +1,5 @@
-//! The Coach-RL paper's own results (shared/reference/vsss.md, "Results, 30 matches each"), as
+//! The Coach-RL paper's own results (C. H. C. Pena et al., "An analysis of Reinforcement
+//! Learning applied to Coach task in IEEE Very Small Size Soccer", Tables I and II), as
 //! the report places them beside ours: Table I against the fixed formations, Table II against the
 //! LARC 2019 team, which picked formations from the ball's position with the same skills (our
 //! `ball-coach`). These numbers come from FIRASim with the paper's robots and referee, not from

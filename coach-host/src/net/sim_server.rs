@@ -27,7 +27,7 @@ use coach_core::placement::Situation;
 use coach_core::robot::WheelSpeeds;
 use coach_core::world::{ROBOTS_PER_TEAM, TeamColor};
 use prost::Message;
-use tracing::{debug, info};
+use tracing::{debug, info, warn};
 
 use super::fira::{self, Environment, Packet};
 use super::referee::{CallKind, RefereeCall, Restart, RestartKind};
@@ -61,6 +61,10 @@ pub struct SimServerArgs {
     /// Length of each half, simulated seconds.
     #[arg(long, default_value_t = 300.0, value_parser = crate::cli::positive_seconds, allow_negative_numbers = true)]
     pub half_secs: f32,
+    /// Change the teams' sides at half time, as the rules say; VSSReferee (which this server
+    /// plays like by default) never does.
+    #[arg(long)]
+    pub swap_at_half: bool,
     /// Print the result as one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -112,6 +116,9 @@ pub struct ServerResult {
     pub command_packets: u64,
     /// Placements received.
     pub placements: u64,
+    /// Restarts at which the teams' placements put two robots closer than VSSReferee allows
+    /// (it halts for a person there); both teams were placed at its defaults instead.
+    pub placements_refused: u64,
     /// Datagrams that were not usable.
     pub bad_datagrams: u64,
     /// Whether full time was reached (not stopped early).
@@ -178,6 +185,7 @@ impl SimServer {
                 wall_seconds: 0.0,
                 command_packets: 0,
                 placements: 0,
+                placements_refused: 0,
                 bad_datagrams: 0,
                 finished: false,
             },
@@ -286,7 +294,9 @@ impl SimServer {
     }
 
     /// Places both teams and the ball after a pause: each team where it asked, or coach-core's
-    /// balanced placement.
+    /// balanced placement; when two robots would then stand closer than VSSReferee allows, it
+    /// says which in a warning and places both teams at VSSReferee's defaults, as VSSReferee does
+    /// once a person accepts its halt.
     fn place(&mut self, pause: &Pause) {
         let balanced = [Formation::BALANCED; 2];
         judging::place_for_restart(&mut self.physics, &mut self.referee, pause.restart, balanced, |_| None);
@@ -297,6 +307,25 @@ impl SimServer {
                     let heading = if r.orientation.is_finite() { r.orientation.to_radians() as f32 } else { 0.0 };
                     self.physics.place_robot(color_index(color) * ROBOTS_PER_TEAM + r.robot_id as usize, pos, heading);
                 }
+            }
+        }
+        let positions = self.physics.robots().map(|r| r.pos);
+        if let Some((a, b)) = coach_core::placement::first_collision(&positions) {
+            let (robot_a, robot_b) = (judging::slot_robot(a), judging::slot_robot(b));
+            let gap = (positions[a] - positions[b]).norm();
+            warn!(
+                "placements refused: {:?} {} and {:?} {} stand {gap:.3} m apart, within VSSReferee's {:.4} m (it halts the match there); both teams go to its default placement",
+                robot_a.0,
+                robot_a.1,
+                robot_b.0,
+                robot_b.1,
+                coach_core::placement::MIN_ROBOT_DISTANCE
+            );
+            self.result.placements_refused += 1;
+            self.referee.refuse_placement(robot_a, robot_b);
+            let defaults = judging::referee_defaults(&self.referee, pause.restart, balanced, self.physics.ball().pos);
+            for (slot, (pos, heading)) in defaults.into_iter().enumerate() {
+                self.physics.place_robot(slot, pos, heading);
             }
         }
     }
@@ -423,7 +452,11 @@ pub fn settings(args: &SimServerArgs) -> Result<SimServerSettings, crate::run::U
         placements: endpoint(&args.placements, "vssref", socket::VSSREF_PLACEMENTS)?,
         iface: args.iface,
         speed: args.speed,
-        referee_config: RefereeConfig { half_secs: args.half_secs, ..RefereeConfig::default() },
+        referee_config: RefereeConfig {
+            half_secs: args.half_secs,
+            swap_sides_at_half: args.swap_at_half,
+            ..RefereeConfig::default()
+        },
         command_timeout_frames: 30,
         placement_frames: 30,
     })
@@ -457,4 +490,60 @@ pub fn command(args: &SimServerArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::net::vssref::{Frame, Robot};
+
+    fn server() -> SimServer {
+        let loopback = |port| SocketAddrV4::new(Ipv4Addr::LOCALHOST, port);
+        SimServer::bind(SimServerSettings {
+            vision: loopback(9),
+            commands: loopback(0),
+            referee: loopback(9),
+            placements: loopback(0),
+            iface: Ipv4Addr::LOCALHOST,
+            speed: 1.0,
+            referee_config: RefereeConfig::default(),
+            command_timeout_frames: 6,
+            placement_frames: 0,
+        })
+        .unwrap()
+    }
+
+    fn placement(color: super::super::vssref::Color, robots: &[(u32, f64, f64)]) -> VssRefPlacement {
+        let robots = robots.iter().map(|&(robot_id, x, y)| Robot { robot_id, x, y, orientation: 0.0 }).collect();
+        VssRefPlacement { world: Some(Frame { team_color: color as i32, robots }) }
+    }
+
+    #[test]
+    fn colliding_placements_are_refused_for_vssreferee_s_defaults() {
+        use super::super::vssref::Color;
+        let mut s = server();
+        let restart = sim_referee::Restart { kicker: Some(TeamColor::Yellow), situation: Situation::KickOff };
+        let yellow = placement(Color::Yellow, &[(0, -0.30, 0.0), (1, -0.25, 0.02), (2, -0.6, 0.0)]);
+        let pause = Pause { restart, frames_left: 0, placed: [Some(yellow), None] };
+        s.place(&pause);
+        let positions = s.physics.robots().map(|r| r.pos);
+        assert_eq!(coach_core::placement::first_collision(&positions), None, "{positions:?}");
+        assert_eq!(s.result.placements_refused, 1);
+        assert!(s.referee.events().iter().any(|e| matches!(
+            e.kind,
+            sim_referee::EventKind::PlacementRefused { team_a: TeamColor::Yellow, id_a: 0, id_b: 1, .. }
+        )));
+        assert!((positions[0] - Vec2::new(-0.675, 0.0)).norm() < 1e-6, "yellow's goalkeeper (robot 0) in goal");
+    }
+
+    #[test]
+    fn placements_apart_are_kept() {
+        use super::super::vssref::Color;
+        let mut s = server();
+        let restart = sim_referee::Restart { kicker: Some(TeamColor::Yellow), situation: Situation::KickOff };
+        let yellow = placement(Color::Yellow, &[(0, -0.30, 0.0), (1, -0.30, 0.2), (2, -0.6, 0.0)]);
+        s.place(&Pause { restart, frames_left: 0, placed: [Some(yellow), None] });
+        assert_eq!(s.result.placements_refused, 0);
+        assert!((s.physics.robots()[1].pos - Vec2::new(-0.30, 0.2)).norm() < 1e-6);
+    }
 }

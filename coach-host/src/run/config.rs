@@ -55,6 +55,10 @@ pub struct RunArgs {
     /// The side we defend in the first half: left (−x) or right [default: yellow left, blue right].
     #[arg(long)]
     pub side: Option<String>,
+    /// Change sides when the referee reports the second half. VSSReferee never swaps sides, so
+    /// without this the side stays the same all match.
+    #[arg(long)]
+    pub swap_at_half: bool,
     /// Referee calls: vssref (224.5.23.2:10003) or vssref://ADDR:PORT.
     #[arg(long)]
     pub referee: Option<String>,
@@ -103,6 +107,8 @@ pub struct FileConfig {
     pub team: Option<String>,
     /// See [`RunArgs::side`].
     pub side: Option<String>,
+    /// See [`RunArgs::swap_at_half`].
+    pub swap_at_half: Option<bool>,
     /// See [`RunArgs::referee`].
     pub referee: Option<String>,
     /// See [`RunArgs::placements`].
@@ -241,6 +247,7 @@ pub fn resolve(args: &RunArgs) -> Result<RunPlan, UsageError> {
         referee,
         placements,
         half_secs,
+        swap_at_half: args.swap_at_half || file.swap_at_half == Some(true),
         duration,
         status_every: (!args.quiet).then_some(Duration::from_secs(1)),
     };

@@ -9,11 +9,12 @@
 //! - a datagram that is not a usable frame (garbage, truncated, another message, NaN, ids out of
 //!   range, older than the last frame) is counted and skipped: no command goes out for it;
 //! - no valid vision for [`coach_core::coach::VISION_TIMEOUT_US`] → a stop command (repeated
-//!   every [`STOP_REPEAT`]) and one log line; commands resume with the next valid frame;
+//!   every [`STOP_REPEAT`]) and one log line; commands resume with the next valid frame. Before
+//!   the first valid frame the robots are sent the same stops, but no loss is counted or logged;
 //! - HALT and STOP stop the robots, a restart stops them and sends the team's placement
 //!   (coach-core's [`placement::place`], made absolute), GAME_ON resumes;
-//! - the sides follow the referee's half: our side in the first half is a setting, and the other
-//!   in the second;
+//! - our side is a setting, kept all match as VSSReferee keeps the teams' sides; with
+//!   [`RunSettings::swap_at_half`] it changes when the referee reports the second half;
 //! - however [`Runner::run`] ends (the stop flag, the duration, an error) it sends a stop command
 //!   [`EXIT_STOPS`] times before returning.
 //!
@@ -71,6 +72,9 @@ pub struct RunSettings {
     pub placements: SocketAddrV4,
     /// Length of a half, seconds (for the time left the policy sees).
     pub half_secs: f32,
+    /// Whether to change sides when the referee reports the second half. VSSReferee never swaps
+    /// the teams' sides, so by default the side stays `first_half_side` all match.
+    pub swap_at_half: bool,
     /// Stop after this long.
     pub duration: Option<Duration>,
     /// How often the status line is printed; `None` for never.
@@ -230,6 +234,8 @@ pub struct Runner {
     started: Instant,
     last_tick: Instant,
     vision_lost: bool,
+    /// Whether a valid vision frame has arrived yet: before one, no loss is counted.
+    vision_seen: bool,
     last_stop: Option<Instant>,
     stats: RunStats,
     window: StatusWindow,
@@ -279,6 +285,7 @@ impl Runner {
             started: now,
             last_tick: now,
             vision_lost: false,
+            vision_seen: false,
             last_stop: None,
             stats: RunStats::default(),
             window: StatusWindow::new(now),
@@ -416,6 +423,7 @@ impl Runner {
         let info = self.match_info();
         let tick = self.brain.tick(now_us, &world, &info);
         self.last_tick = received;
+        self.vision_seen = true;
         if self.vision_lost {
             self.vision_lost = false;
             info!("vision is back: the robots resume");
@@ -492,6 +500,13 @@ impl Runner {
         if out.stopped != Some(StopReason::VisionLost) {
             return;
         }
+        if !self.vision_seen {
+            // Vision has not started yet: nothing was lost, but the robots are still held.
+            if self.last_stop.is_none_or(|t| now.saturating_duration_since(t) >= STOP_REPEAT) {
+                self.send_stop(now, StopCause::VisionLost);
+            }
+            return;
+        }
         if !self.vision_lost {
             self.vision_lost = true;
             self.stats.vision_losses += 1;
@@ -523,7 +538,7 @@ impl Runner {
     fn on_call(&mut self, call: &RefereeCall) {
         self.stats.referee_calls += 1;
         let mut reset = false;
-        if let Some(swapped) = call.half.and_then(referee::sides_swapped) {
+        if let Some(swapped) = call.half.and_then(referee::sides_swapped).filter(|_| self.settings.swap_at_half) {
             let side = if swapped { self.settings.first_half_side.other() } else { self.settings.first_half_side };
             if side != self.side {
                 info!(?side, half = ?call.half, "the teams changed sides");

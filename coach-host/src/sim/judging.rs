@@ -50,6 +50,35 @@ pub fn judged_step(
     restart
 }
 
+/// The team and id of physics slot `slot`.
+pub fn slot_robot(slot: usize) -> (TeamColor, usize) {
+    (if slot < ROBOTS_PER_TEAM { TeamColor::Yellow } else { TeamColor::Blue }, slot % ROBOTS_PER_TEAM)
+}
+
+/// VSSReferee's default placement of both teams for `restart` (by physics slot), each team's
+/// goalkeeper the robot its formation makes one (else robot 0), with the ball at `ball`.
+pub fn referee_defaults(
+    referee: &Referee,
+    restart: Restart,
+    formations: [Formation; 2],
+    ball: Vec2,
+) -> [(Vec2, f32); NUM_ROBOTS] {
+    let mut poses = [(Vec2::zeros(), 0.0f32); NUM_ROBOTS];
+    for color in [TeamColor::Yellow, TeamColor::Blue] {
+        let c = color_index(color);
+        let roles = formations[c].roles();
+        let goalkeeper = roles.iter().position(|r| *r == coach_core::formation::Role::Goalkeeper).unwrap_or(0);
+        let kicking = match restart.situation {
+            Situation::FreeBall(q) => referee.side(color).to_team(q.free_ball_mark()).x > 0.0,
+            _ => restart.kicker == Some(color),
+        };
+        let team =
+            referee_placement::default_placement(restart.situation, kicking, referee.side(color), goalkeeper, ball);
+        poses[c * ROBOTS_PER_TEAM..(c + 1) * ROBOTS_PER_TEAM].copy_from_slice(&team);
+    }
+    poses
+}
+
 /// Places both teams and the ball for `restart`, as VSSReferee does with the teams' own
 /// placements: each team where coach-core's placement puts it on its side (moved by
 /// `offset(slot)` when that gives one), then the ball on VSSReferee's spot. When two robots would
@@ -97,20 +126,8 @@ pub fn place_for_restart(
     let mut ball = referee_placement::ball_spot(restart.situation, kicker_side, keeper_y(&poses));
     let positions = poses.map(|p| p.0);
     if let Some((a, b)) = placement::first_collision(&positions) {
-        let robot = |slot: usize| (if slot < ROBOTS_PER_TEAM { TeamColor::Yellow } else { TeamColor::Blue }, slot % 3);
-        referee.refuse_placement(robot(a), robot(b));
-        for color in [TeamColor::Yellow, TeamColor::Blue] {
-            let c = color_index(color);
-            let roles = formations[c].roles();
-            let goalkeeper = roles.iter().position(|r| *r == coach_core::formation::Role::Goalkeeper).unwrap_or(0);
-            let kicking = match restart.situation {
-                Situation::FreeBall(q) => referee.side(color).to_team(q.free_ball_mark()).x > 0.0,
-                _ => restart.kicker == Some(color),
-            };
-            let team =
-                referee_placement::default_placement(restart.situation, kicking, referee.side(color), goalkeeper, ball);
-            poses[c * ROBOTS_PER_TEAM..(c + 1) * ROBOTS_PER_TEAM].copy_from_slice(&team);
-        }
+        referee.refuse_placement(slot_robot(a), slot_robot(b));
+        poses = referee_defaults(referee, restart, formations, ball);
         ball = referee_placement::ball_spot(restart.situation, kicker_side, keeper_y(&poses));
     }
     for (slot, (pos, heading)) in poses.into_iter().enumerate() {
