@@ -183,6 +183,9 @@ fn default_teams() -> Result<(TeamSpec, TeamSpec)> {
 }
 
 fn play(args: &PlayArgs) -> Result<()> {
+    if game::last_seed(args.seed, args.matches).is_none() {
+        bail!("--seed {} with --matches {} runs past the largest seed, {}", args.seed, args.matches, u64::MAX);
+    }
     let (default_yellow, default_blue) = if args.yellow.is_none() || args.blue.is_none() {
         default_teams()?
     } else {

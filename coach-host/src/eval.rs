@@ -373,6 +373,9 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     if args.opponents.is_empty() {
         bail!("name at least one opponent");
     }
+    if game::last_seed(args.seed, args.matches).is_none() {
+        bail!("--seed {} with --matches {} runs past the largest seed, {}", args.seed, args.matches, u64::MAX);
+    }
     let mut runs = prepare(args)?;
     let total = u64::from(args.matches) * args.opponents.len() as u64 * runs.len() as u64;
     let bar = if args.json { ProgressBar::hidden() } else { ProgressBar::new(total) };

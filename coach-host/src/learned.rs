@@ -43,7 +43,7 @@ impl OwnedMlp {
     /// Loads an ONNX model (or a compiled `.mlp` blob, by its extension).
     pub fn load(path: &Path) -> Result<OwnedMlp> {
         if path.extension().is_some_and(|e| e == "mlp") {
-            let blob = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+            let blob = crate::model::read_model_file(path)?;
             return OwnedMlp::from_blob(&blob)
                 .with_context(|| format!("{} is not a usable compiled model", path.display()));
         }

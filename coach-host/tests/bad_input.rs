@@ -216,3 +216,35 @@ fn a_frame_with_a_nan_stops_the_robots_and_never_reaches_the_policy() {
     assert_eq!(coach.stats().invalid_frames, refused);
     println!("{valid} valid frames, {refused} refused, {} decisions, none saw a NaN", seen.len());
 }
+
+/// Regression (hardening issue, defect 6): match `i` played seed `seed + i` unchecked, so
+/// `--seed 18446744073709551615 --matches 2` played that seed and then seed 0 in a release build,
+/// and would have panicked in a debug one. The run is now refused before any match.
+#[test]
+fn seeds_that_run_past_the_largest_are_refused() {
+    for command in [&["play"][..], &["eval", "--policy", "balanced", "--opponents", "balanced"][..]] {
+        let mut args = command.to_vec();
+        args.extend(["--seed", "18446744073709551615", "--matches", "2", "--half-secs", "1"]);
+        let out = coach(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {stderr}");
+        assert!(stderr.contains("runs past the largest seed") && !stderr.contains("panicked"), "{stderr}");
+    }
+    let last = coach(&["play", "--seed", "18446744073709551615", "--matches", "1", "--half-secs", "1"]);
+    assert!(last.status.success(), "the largest seed alone is fine");
+}
+
+/// Regression (hardening issue, defect 3): model files were read whole with no limit, so
+/// `coach model inspect /dev/zero` grew without end (3.8 GB in 5 s) and `coach play --yellow
+/// onnx:/dev/zero` never finished. Reads now stop past `MAX_MODEL_BYTES` with a clear error.
+#[test]
+fn an_endless_model_file_is_refused_at_the_size_limit() {
+    for args in
+        [&["model", "inspect", "/dev/zero"][..], &["play", "--yellow", "onnx:/dev/zero", "--half-secs", "1"][..]]
+    {
+        let out = coach(args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && stderr.contains("larger than"), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    }
+}

@@ -256,6 +256,25 @@ fn malformed_datagrams_are_skipped_and_counted() {
     assert_eq!(stats.frames, u64::from(frames_before) - 2 + 1, "only good frames became commands: {stats:?}");
 }
 
+/// Regression (hardening issue, defect 2): the vision decoder took a datagram's step before
+/// coach-core validated the frame, so one refused frame stamped 4.9 s ahead made every genuine
+/// frame after it look stale, and the robots stood still for up to 5 s. Steps are now taken only
+/// from frames that became commands.
+#[test]
+fn a_refused_frame_from_the_future_does_not_lock_out_vision() {
+    let mut h = Harness::start();
+    h.play_until_moving();
+    let mut future = fake_environment(h.step + 4_900);
+    future.frame.as_mut().unwrap().ball.as_mut().unwrap().x = f64::NAN;
+    h.send_vision(&future.encode_to_vec());
+    for _ in 0..10 {
+        h.send_frame();
+        assert!(moving(&h.recv_command()), "genuine frames after the refused one are obeyed");
+    }
+    let (stats, _) = h.finish();
+    assert_eq!((stats.skipped.invalid, stats.skipped.stale), (1, 0), "{:?}", stats.skipped);
+}
+
 #[test]
 fn shutdown_sends_stop() {
     let mut h = Harness::start();

@@ -127,7 +127,7 @@ fn paper_row(r: &PaperRow) -> String {
 fn intro(out: &mut String, input: &ReportInput<'_>) {
     let run = &input.run;
     let names: Vec<String> = input.models.iter().map(|m| format!("`{}`", m.policy)).collect();
-    let last_seed = run.seed + u64::from(run.matches) - 1;
+    let last_seed = crate::sim::game::last_seed(run.seed, run.matches).unwrap_or(u64::MAX);
     let _ = writeln!(out, "# Results: {} against the paper's opponents\n", names.join(" and "));
     let _ = writeln!(
         out,

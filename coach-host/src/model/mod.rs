@@ -24,9 +24,35 @@ pub use command::ModelCommand;
 pub use spec::{Activation, DenseLayer, Mapping, MlpSpec, SpecError};
 pub use tract_policy::TractPolicy;
 
+/// The largest model file read, bytes: far above any coach network (the shipped ones are about
+/// 100 kB, a 68-256-256-27 MLP 350 kB), and small enough that a wrong path such as `/dev/zero`
+/// is refused at once instead of filling memory.
+pub const MAX_MODEL_BYTES: u64 = 64 << 20;
+
+/// Reads a model file (ONNX or a compiled blob) of at most [`MAX_MODEL_BYTES`].
+pub fn read_model_file(path: &std::path::Path) -> Result<Vec<u8>, ModelError> {
+    use std::io::Read;
+    let read = |cause| ModelError::Read { path: path.into(), cause };
+    let file = std::fs::File::open(path).map_err(read)?;
+    let mut bytes = Vec::new();
+    file.take(MAX_MODEL_BYTES + 1).read_to_end(&mut bytes).map_err(read)?;
+    if bytes.len() as u64 > MAX_MODEL_BYTES {
+        return Err(ModelError::TooLarge { path: path.into(), limit: MAX_MODEL_BYTES });
+    }
+    Ok(bytes)
+}
+
 /// What went wrong reading, writing or running a model.
 #[derive(Debug, thiserror::Error)]
 pub enum ModelError {
+    /// The file is larger than any model (or endless, like `/dev/zero`).
+    #[error("{} is larger than {limit} bytes: not a model", path.display())]
+    TooLarge {
+        /// The file.
+        path: PathBuf,
+        /// [`MAX_MODEL_BYTES`].
+        limit: u64,
+    },
     /// The file could not be read.
     #[error("cannot read {}: {cause}", path.display())]
     Read {

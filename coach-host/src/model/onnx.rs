@@ -96,7 +96,7 @@ pub fn export(spec: &MlpSpec, path: &Path, metadata: &[(&str, &str)]) -> Result<
 
 /// Reads and decodes an ONNX file; refuses files that are not protobuf or have no graph.
 pub fn load_proto(path: &Path) -> Result<pb::ModelProto> {
-    let bytes = std::fs::read(path).map_err(|cause| ModelError::Read { path: path.into(), cause })?;
+    let bytes = super::read_model_file(path)?;
     let not_onnx = |detail: String| ModelError::NotOnnx { path: path.into(), detail };
     if bytes.is_empty() {
         return Err(not_onnx("the file is empty".into()));

@@ -8,6 +8,11 @@
 //! (NaN, ids out of range, positions off the field) is coach-core's
 //! [`World::from_raw`](coach_core::world::World::from_raw), counted by the caller.
 //!
+//! The order check counts only frames the caller accepted: [`VisionDecoder::decode_into`] leaves
+//! the last step alone and [`VisionDecoder::accept`] takes it once the frame passed validation, so
+//! a refused frame (say NaN positions with a step seconds ahead) cannot lock out the genuine
+//! frames after it. [`VisionDecoder::decode`] does both, for callers that validate nothing.
+//!
 //! The decoder reuses one message buffer, so after the first frames decoding allocates nothing.
 //! No input makes it panic.
 //!
@@ -122,7 +127,9 @@ impl VisionDecoder {
         self.last_step
     }
 
-    /// Decodes one datagram into `out`; on a skip, `out` may hold part of the datagram.
+    /// Decodes one datagram into `out`, refusing one older than the last accepted frame; on a
+    /// skip, `out` may hold part of the datagram. It does not take the frame's step: call
+    /// [`accept`](Self::accept) once the frame is validated.
     pub fn decode_into(&mut self, bytes: &[u8], out: &mut VisionFrame) -> Result<(), Skip> {
         self.env.clear();
         self.env.merge(bytes).map_err(|_| Skip::Malformed)?;
@@ -147,14 +154,20 @@ impl VisionDecoder {
         for r in &frame.robots_blue {
             out.raw.blue.push(raw_robot(r)).map_err(|_| Skip::TooManyRobots)?;
         }
-        self.last_step = Some(step);
         Ok(())
     }
 
-    /// Decodes one datagram.
+    /// Takes `step` as the last accepted frame's: later datagrams must be newer.
+    pub fn accept(&mut self, step: u32) {
+        self.last_step = Some(step);
+    }
+
+    /// Decodes one datagram and accepts it.
     pub fn decode(&mut self, bytes: &[u8]) -> Result<VisionFrame, Skip> {
         let mut out = VisionFrame::default();
-        self.decode_into(bytes, &mut out).map(|()| out)
+        self.decode_into(bytes, &mut out)?;
+        self.accept(out.step);
+        Ok(out)
     }
 }
 

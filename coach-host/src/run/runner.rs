@@ -419,6 +419,7 @@ impl Runner {
                 return;
             }
         };
+        self.decoder.accept(self.frame.step);
         let now_us = self.now_us(received);
         let info = self.match_info();
         let tick = self.brain.tick(now_us, &world, &info);

@@ -378,6 +378,12 @@ impl Match {
     }
 }
 
+/// The seed of the last of `matches` matches seeded from `first` on (match `i` plays seed
+/// `first + i`), or `None` when that runs past `u64::MAX`.
+pub fn last_seed(first: u64, matches: u32) -> Option<u64> {
+    first.checked_add(u64::from(matches.saturating_sub(1)))
+}
+
 /// Plays one whole match.
 pub fn play(config: MatchConfig, yellow: Box<dyn TeamController>, blue: Box<dyn TeamController>) -> MatchResult {
     let mut m = Match::new(config, yellow, blue);
