@@ -248,3 +248,28 @@ fn an_endless_model_file_is_refused_at_the_size_limit() {
         assert!(!stderr.contains("panicked"), "{stderr}");
     }
 }
+
+/// Regression (hardening issue, defect 4): `coach model random` allocated whatever shape it was
+/// given, so `--dims 168,100000000,27` aborted the process (SIGABRT, allocation failed). A shape
+/// with more parameters than a model file may hold is now refused before anything is allocated.
+#[test]
+fn a_random_model_too_large_to_hold_is_refused() {
+    let d = dir("huge_random");
+    let out_path = d.join("huge.onnx");
+    let out = coach(&["model", "random", "--dims", "168,100000000,27", "-o", out_path.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("more than the") && !out_path.exists(), "{stderr}");
+}
+
+/// Regression (hardening issue, defect 9): `coach model inspect models/ddpg.mlp`, a valid shipped
+/// blob, was read as ONNX and reported as "not an ONNX model ... truncated?". Compiled blobs
+/// (`.mlp`) are now described as such.
+#[test]
+fn inspect_describes_a_compiled_blob() {
+    let blob = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/ddpg.mlp");
+    let out = coach(&["model", "inspect", blob.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("compiled MLP blob") && stdout.contains("168-128-128-3"), "{stdout}");
+}

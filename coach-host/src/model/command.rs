@@ -88,7 +88,40 @@ fn card_path(path: &Path) -> PathBuf {
     path.with_extension("json")
 }
 
+/// Describes a compiled no_std blob (`coach model compile`'s output).
+fn inspect_blob(path: &Path, as_json: bool) -> Result<()> {
+    let mlp = crate::learned::OwnedMlp::load(path)?;
+    let h = mlp.header();
+    let dims: Vec<u32> = h.dims().to_vec();
+    let parameters: u64 = dims.windows(2).map(|w| u64::from(w[0]) * u64::from(w[1]) + u64::from(w[1])).sum();
+    let activations: Vec<String> = h.activations().iter().map(|a| format!("{a:?}")).collect();
+    let mapping = format!("{:?}", h.mapping());
+    let mut out = std::io::stdout().lock();
+    if as_json {
+        let value = json!({
+            "path": path.display().to_string(),
+            "format": "coach-core compiled MLP blob",
+            "obs_version": h.obs_version(),
+            "dims": dims,
+            "activations": activations,
+            "mapping": mapping,
+            "parameter_count": parameters,
+        });
+        writeln!(out, "{value}")?;
+        return Ok(());
+    }
+    let widths: Vec<String> = dims.iter().map(ToString::to_string).collect();
+    writeln!(out, "{}: coach-core compiled MLP blob, observation version {}", path.display(), h.obs_version())?;
+    writeln!(out, "  layers: {} ({})", widths.join("-"), activations.join(", "))?;
+    writeln!(out, "  outputs: {mapping}")?;
+    writeln!(out, "  parameters: {parameters}")?;
+    Ok(())
+}
+
 fn inspect(path: &Path, as_json: bool) -> Result<()> {
+    if path.extension().is_some_and(|e| e == "mlp") {
+        return inspect_blob(path, as_json);
+    }
     let proto = onnx::load_proto(path)?;
     let s = summary::summarize(&proto);
     let card_path = card_path(path);

@@ -166,12 +166,24 @@ pub struct MlpSpec {
     pub obs_version: u32,
 }
 
+/// The most weights and biases a network may have: as many f32 as fit in
+/// [`MAX_MODEL_BYTES`](super::MAX_MODEL_BYTES).
+pub const MAX_PARAMETERS: usize = (super::MAX_MODEL_BYTES / 4) as usize;
+
 /// Why an [`MlpSpec`] is not well formed, or could not be built.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum SpecError {
     /// No layers at all.
     #[error("the network has no layers")]
     NoLayers,
+    /// More weights and biases than a model file may hold ([`MAX_PARAMETERS`]).
+    #[error("{parameters} weights and biases, more than the {limit} a model may have")]
+    TooLarge {
+        /// Weights and biases asked for (saturating).
+        parameters: usize,
+        /// [`MAX_PARAMETERS`].
+        limit: usize,
+    },
     /// A layer with a zero input or output width.
     #[error("layer {layer} is {in_dim} → {out_dim}: widths must be at least 1")]
     ZeroWidth {
@@ -271,6 +283,11 @@ impl MlpSpec {
         let layers = dims.len().saturating_sub(1);
         if layers == 0 {
             return Err(SpecError::NoLayers);
+        }
+        let parameters =
+            dims.windows(2).map(|w| w[0].saturating_mul(w[1]).saturating_add(w[1])).fold(0usize, usize::saturating_add);
+        if parameters > MAX_PARAMETERS {
+            return Err(SpecError::TooLarge { parameters, limit: MAX_PARAMETERS });
         }
         if activations.len() != layers {
             return Err(SpecError::ActivationCount { layers, found: activations.len() });
