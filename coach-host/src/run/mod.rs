@@ -19,6 +19,7 @@
 pub mod bench;
 pub mod brain;
 pub mod config;
+pub mod match_clock;
 pub mod radio_output;
 pub mod record;
 pub mod runner;

@@ -13,6 +13,8 @@
 //!   the first valid frame the robots are sent the same stops, but no loss is counted or logged;
 //! - HALT and STOP stop the robots, a restart stops them and sends the team's placement
 //!   (coach-core's [`placement::place`], made absolute), GAME_ON resumes;
+//! - under a referee, the policy sees the score VSSReferee confirms and its clock of play
+//!   ([`super::match_clock`]), not FIRASim's counters, which stay 0 and run through stoppages;
 //! - our side is a setting, kept all match as VSSReferee keeps the teams' sides; with
 //!   [`RunSettings::swap_at_half`] it changes when the referee reports the second half;
 //! - however [`Runner::run`] ends (the stop flag, the duration, an error) it sends a stop command
@@ -231,6 +233,8 @@ pub struct Runner {
     frame: VisionFrame,
     side: Side,
     play: PlayState,
+    /// The score and time left under a referee (FIRASim's own counters are not kept).
+    clock: super::match_clock::MatchClock,
     started: Instant,
     last_tick: Instant,
     vision_lost: bool,
@@ -273,6 +277,7 @@ impl Runner {
         let now = Instant::now();
         Ok(Runner {
             side: settings.first_half_side,
+            clock: super::match_clock::MatchClock::new(settings.team, settings.half_secs),
             settings,
             brain,
             output,
@@ -395,6 +400,10 @@ impl Runner {
     }
 
     fn match_info(&self) -> MatchInfo {
+        if self.settings.referee.is_some() {
+            let (goals_for, goals_against) = self.clock.score();
+            return MatchInfo { goals_for, goals_against, time_left: self.clock.time_left() };
+        }
         let (ours, theirs) = match self.settings.team {
             TeamColor::Yellow => (self.frame.goals_yellow, self.frame.goals_blue),
             TeamColor::Blue => (self.frame.goals_blue, self.frame.goals_yellow),
@@ -420,6 +429,8 @@ impl Runner {
             }
         };
         self.decoder.accept(self.frame.step);
+        let ball = self.frame.raw.ball.map(|b| coach_core::field::Vec2::new(b.x, b.y));
+        self.clock.on_frame(self.frame.step, ball, self.side, self.play == PlayState::Running);
         let now_us = self.now_us(received);
         let info = self.match_info();
         let tick = self.brain.tick(now_us, &world, &info);
@@ -538,6 +549,13 @@ impl Runner {
 
     fn on_call(&mut self, call: &RefereeCall) {
         self.stats.referee_calls += 1;
+        let half = call.half.map(|h| h as u8);
+        match call.kind {
+            CallKind::Restart(r) if r.kind == referee::RestartKind::KickOff => {
+                self.clock.on_kickoff(r.kicker, half, call.timestamp);
+            }
+            _ => self.clock.on_other_call(half, call.timestamp),
+        }
         let mut reset = false;
         if let Some(swapped) = call.half.and_then(referee::sides_swapped).filter(|_| self.settings.swap_at_half) {
             let side = if swapped { self.settings.first_half_side.other() } else { self.settings.first_half_side };
