@@ -97,15 +97,9 @@ if [ "${LEAGUE_IN_NS:-}" != 1 ]; then
     exit 0
 fi
 
-# ---- inside the namespace from here on; check before touching anything
-links=$(ip -o link show | awk -F': ' '{print $2}' | sed 's/@.*//')
-if [ "$links" != lo ]; then
-    echo "refusing to start: links other than lo are visible: $(echo $links)" >&2
-    exit 3
-fi
-ip link set lo up
-ip link set lo multicast on
-ip route add 224.0.0.0/4 dev lo
+# Inside the namespace from here on: check before touching anything.
+. "$HERE/loopback_only.sh"
+loopback_only
 
 PIDS=
 LOCKED_BACKUP=
