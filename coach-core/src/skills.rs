@@ -145,6 +145,14 @@ fn normalized_or(v: Vec2, fallback: Vec2) -> Vec2 {
     if n > 1e-6 { v / n } else { fallback }
 }
 
+/// The opponent right behind the ball on the side away from our goal, pushing it at the goal.
+fn pusher(world: &World) -> Option<&Robot> {
+    world.theirs.iter().flatten().find(|r| {
+        let behind = world.ball.pos - r.pos;
+        behind.norm() < 0.12 && behind.x < -0.02
+    })
+}
+
 fn cross(a: Vec2, b: Vec2) -> f32 {
     a.x * b.y - a.y * b.x
 }
@@ -290,11 +298,7 @@ impl TeamSkills {
         if field::in_goal_area(ball.pos, Goal::Own) && slow && rules::goal_entered(ball.pos).is_none() {
             return self.clear_area(ball.pos, robot);
         }
-        let pusher = world.theirs.iter().flatten().find(|r| {
-            let behind = ball.pos - r.pos;
-            behind.norm() < 0.12 && behind.x < -0.02
-        });
-        let vel = match pusher {
+        let vel = match pusher(world) {
             Some(r) if ball.vel.norm() < 0.8 => {
                 // It drives the ball where it faces (either way: robots drive backwards too).
                 let facing = if r.heading.x <= 0.0 { r.heading } else { -r.heading };
@@ -376,11 +380,7 @@ impl TeamSkills {
             }
         }
         let mut keeper = keepers.first().copied();
-        let threat = world.ball.pos.x < self.params.stand_in_threat_x
-            && world.theirs.iter().flatten().any(|r| {
-                let behind = world.ball.pos - r.pos;
-                behind.norm() < 0.12 && behind.x < -0.02
-            });
+        let threat = world.ball.pos.x < self.params.stand_in_threat_x && pusher(world).is_some();
         if keeper.is_none() && (world.ball.pos.x < self.params.stand_in_keeper_x || threat) {
             // With no goalkeeper and the ball close to the own goal, the robot nearest the goal
             // keeps it until the ball is away: one robot in the area is allowed, and a ball left
