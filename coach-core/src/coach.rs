@@ -155,13 +155,32 @@ impl<P: Policy> Coach<P> {
         }
     }
 
-    /// A new match or half: forgets the frames, puts back the initial formation, and decides again
-    /// on the next frame. The vision clock and the stats carry on.
+    /// A new match or half: forgets the frames, puts back the initial formation, resets the policy,
+    /// and decides again on the next frame. The vision clock and the stats carry on.
     pub fn reset(&mut self) {
         self.stack.clear();
         self.formation = self.config.initial_formation;
         self.frames_since_decision = None;
         self.last_wheels = [WheelSpeeds::STOP; ROBOTS_PER_TEAM];
+        self.policy.reset();
+    }
+
+    /// Whether the next valid frame brings a decision.
+    pub fn decision_due(&self) -> bool {
+        let interval = self.config.decision_interval.max(1);
+        !matches!(self.frames_since_decision, Some(n) if n.saturating_add(1) < interval)
+    }
+
+    /// The observation the policy would be given if the next valid frame were `world` and
+    /// `info`, or `None` when that frame brings no decision. Changes nothing: a training
+    /// environment reads it to choose the formation that frame's decision will put in force.
+    pub fn preview(&self, world: &World, info: &MatchInfo) -> Option<Observation> {
+        if !self.decision_due() {
+            return None;
+        }
+        let mut stack = self.stack.clone();
+        stack.push(observation::frame_features(world, info));
+        observation::stacked(&stack)
     }
 
     /// Pushes the frame's features; returns the stacked observation when a decision is due (the

@@ -14,6 +14,7 @@
 //! | input | [`observation`] | per-frame features and the stacked policy input |
 //! | output | [`formation`] | roles, formations, the 27 actions |
 //! | decision | [`policy`] | the policy trait, network outputs → formation |
+//! | decision | [`ball_policy`] | the ball-position coach as a policy |
 //! | inference | [`mlp`] | compiled model blobs, a no-alloc MLP policy |
 //! | rules | [`rules`] | goals, penalties, attack faults |
 //! | learning | [`reward`] | ball potential and event rewards |
@@ -29,6 +30,7 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod ball_policy;
 pub mod coach;
 pub mod field;
 pub mod formation;

@@ -356,38 +356,49 @@ fn check_weights(layout: &Layout, weights: &[f32]) -> Result<(), BlobError> {
     }
 }
 
-/// A network ready to run: a checked header and its weights.
+/// A network ready to run: a checked header and its weights, held in any storage that reads
+/// as a slice (a borrowed `&[f32]` on a microcontroller, an owned vector on a host).
+///
+/// The weights are checked once, by [`Mlp::new`], and cannot change afterwards, so running the
+/// network never checks them again.
 #[derive(Clone, Copy)]
-pub struct Mlp<'a> {
+pub struct Mlp<W> {
     header: MlpHeader,
-    weights: &'a [f32],
+    weights: W,
 }
 
-impl fmt::Debug for Mlp<'_> {
+impl<W: AsRef<[f32]>> fmt::Debug for Mlp<W> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.debug_struct("Mlp").field("header", &self.header).field("weights", &self.weights.len()).finish()
+        f.debug_struct("Mlp").field("header", &self.header).field("weights", &self.weights.as_ref().len()).finish()
     }
 }
 
-impl<'a> Mlp<'a> {
-    /// A network from a header and its weights (exactly [`MlpHeader::weight_count`], all finite).
-    pub fn new(header: MlpHeader, weights: &'a [f32]) -> Result<Mlp<'a>, BlobError> {
-        check_weights(&header.layout, weights)?;
-        Ok(Mlp { header, weights })
-    }
-
+impl<'a> Mlp<&'a [f32]> {
     /// Opens a model for the coach: [`parse_coach_header`], [`copy_weights`] into `buffer`, then
     /// [`Mlp::new`].
-    pub fn open(blob: &[u8], buffer: &'a mut [f32]) -> Result<Mlp<'a>, BlobError> {
+    pub fn open(blob: &[u8], buffer: &'a mut [f32]) -> Result<Mlp<&'a [f32]>, BlobError> {
         let header = parse_coach_header(blob)?;
         let count = copy_weights(blob, &header, buffer)?;
         let weights: &'a [f32] = buffer;
         Mlp::new(header, weights.get(..count).ok_or(BlobError::BufferTooSmall { needed: count })?)
     }
+}
+
+impl<W: AsRef<[f32]>> Mlp<W> {
+    /// A network from a header and its weights (exactly [`MlpHeader::weight_count`], all finite).
+    pub fn new(header: MlpHeader, weights: W) -> Result<Mlp<W>, BlobError> {
+        check_weights(&header.layout, weights.as_ref())?;
+        Ok(Mlp { header, weights })
+    }
 
     /// The header.
     pub fn header(&self) -> &MlpHeader {
         &self.header
+    }
+
+    /// The weights, in blob order.
+    pub fn weights(&self) -> &[f32] {
+        self.weights.as_ref()
     }
 
     /// Runs the network: `input` must have [`MlpHeader::input_dim`] values and `output` room for
@@ -404,7 +415,7 @@ impl<'a> Mlp<'a> {
         let mut b = [0.0f32; MAX_WIDTH];
         let (mut x, mut y) = (&mut a, &mut b);
         x.get_mut(..inputs).ok_or(MlpError::Inconsistent)?.copy_from_slice(input);
-        let mut rest = self.weights;
+        let mut rest = self.weights.as_ref();
         for (pair, act) in self.header.dims().windows(2).zip(self.header.activations()) {
             let &[n_in, n_out] = pair else { return Err(MlpError::Inconsistent) };
             let (n_in, n_out) = (n_in as usize, n_out as usize);
@@ -507,7 +518,7 @@ fn finish<const R: usize>(acc: &[Lanes; R], tails: [f32; R]) -> [f32; R] {
     sums
 }
 
-impl Policy for Mlp<'_> {
+impl<W: AsRef<[f32]>> Policy for Mlp<W> {
     fn decide(&mut self, obs: &Observation) -> Result<Decision, PolicyError> {
         let mapping = self.header.mapping();
         let mut outputs = [0.0; MAX_POLICY_OUTPUTS];

@@ -166,6 +166,16 @@ pub fn frame_features(world: &World, info: &MatchInfo) -> FrameFeatures {
     f
 }
 
+/// The ball's position in the newest frame of `obs`, metres in the team frame (as clamped to
+/// the feature range; every point of the field and goals is inside it).
+pub fn newest_ball_position(obs: &Observation) -> Vec2 {
+    let newest = (STACK_FRAMES - 1) * FRAME_DIM;
+    match obs.get(newest..newest + 2) {
+        Some([x, y]) => Vec2::new(x * X_SCALE, y * Y_SCALE),
+        _ => Vec2::zeros(),
+    }
+}
+
 /// The policy input built from the frames held in `stack`, or `None` if it is empty.
 pub fn stacked(stack: &ObservationStack) -> Option<Observation> {
     let frames = stack.sample::<STACK_FRAMES>(STACK_INTERVAL)?;
@@ -188,6 +198,18 @@ mod tests {
             ours: [Some(Robot::at(Vec2::new(-0.6, 0.0), core::f32::consts::FRAC_PI_2)), None, None],
             theirs: [None, None, Some(Robot::at(Vec2::new(0.85, 0.65), 0.0))],
         }
+    }
+
+    #[test]
+    fn the_newest_ball_position_reads_back_from_a_stack() {
+        let mut stack = ObservationStack::new([0.0; FRAME_DIM]);
+        let info = MatchInfo::KICK_OFF;
+        for x in [-0.7, 0.1, 0.4] {
+            let w = World { ball: Ball { pos: Vec2::new(x, -0.2), vel: Vec2::zeros() }, ..world() };
+            stack.push(frame_features(&w, &info));
+        }
+        let p = newest_ball_position(&stacked(&stack).unwrap());
+        assert!((p.x - 0.4).abs() < 1e-6 && (p.y + 0.2).abs() < 1e-6, "{p:?}");
     }
 
     #[test]

@@ -148,11 +148,19 @@ impl Decision {
 pub trait Policy {
     /// The decision for this observation.
     fn decide(&mut self, obs: &Observation) -> Result<Decision, PolicyError>;
+
+    /// Forgets what it kept from earlier decisions; the coach calls it when it starts over (a
+    /// new match or half). Stateless policies keep the default, which does nothing.
+    fn reset(&mut self) {}
 }
 
 impl<P: Policy + ?Sized> Policy for &mut P {
     fn decide(&mut self, obs: &Observation) -> Result<Decision, PolicyError> {
         (**self).decide(obs)
+    }
+
+    fn reset(&mut self) {
+        (**self).reset();
     }
 }
 

@@ -1,159 +1,183 @@
-//! Team controllers: what decides a team's formation and drives its robots in a simulated match.
+//! Teams: the one coach loop every team plays through, and the names that pick its policy.
 //!
-//! Every controller ends in coach-core's [`TeamSkills`]: the formation is the only thing they
-//! choose. A [`TeamSpec`] names a controller on the command line: `balanced` (GDA), `offensive`
-//! (GAA), `heavily-offensive` (AAA), `formation:XYZ` with letters A, D, G, `ball-coach`, the
-//! deterministic coach that picks the formation from where the ball is, as a LARC team does, or
-//! `onnx:PATH`, a learned policy (loaded when the name is parsed, so a bad file is refused before
-//! any match starts).
+//! A [`Team`] is coach-core's [`Coach`] loop around a [`TeamPolicy`]: it observes every frame,
+//! asks its policy on the first frame and every 60th after, drives the role skills of the
+//! formation in force with sanitised wheel speeds, stops the robots when vision is refused or
+//! lost, and starts over at a new half. Simulated matches, evaluation, recordings and their
+//! checks, the training environment's learner and `coach run` all play this same loop, built in
+//! one place ([`TeamSpec::build`]), so a figure from the simulator comes from the code that
+//! deploys.
+//!
+//! A [`TeamSpec`] names a policy on the command line: `balanced` (GDA), `offensive` (GAA),
+//! `heavily-offensive` (AAA), `formation:XYZ` with letters A, D, G, `ball-coach` (coach-core's
+//! [`BallPolicy`], the formation from where the ball is, as a LARC team's coach does), or
+//! `onnx:PATH`, a learned policy (loaded and checked when the name is parsed, so a bad file is
+//! refused before any match starts).
+//!
+//! ```
+//! use coach_core::formation::Formation;
+//! use coach_core::observation::MatchInfo;
+//! use coach_core::world::World;
+//! use coach_host::team::TeamSpec;
+//! let mut team = TeamSpec::Fixed(Formation::OFFENSIVE).build();
+//! let out = team.tick(0, Ok(&World::default()), &MatchInfo::KICK_OFF);
+//! assert_eq!(out.formation, Formation::OFFENSIVE);
+//! assert!(team.idle(200_000).stopped.is_some());
+//! ```
 
 use std::fmt;
 use std::path::PathBuf;
 use std::str::FromStr;
 use std::sync::Arc;
 
+use coach_core::ball_policy::BallPolicy;
+use coach_core::coach::{Coach, CoachConfig, CoachStats, TickOutput};
 use coach_core::formation::Formation;
-use coach_core::observation::MatchInfo;
+use coach_core::observation::{MatchInfo, Observation};
+use coach_core::policy::{Decision, FixedPolicy, Policy, PolicyError};
 use coach_core::robot::WheelSpeeds;
 use coach_core::skills::TeamSkills;
-use coach_core::world::{ROBOTS_PER_TEAM, World};
+use coach_core::world::{ROBOTS_PER_TEAM, World, WorldError};
 
-/// What a controller decided for one frame.
+use crate::learned::OwnedMlp;
+
+/// What a team answered for one frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TeamOutput {
     /// The formation in force.
     pub formation: Formation,
     /// The three wheel commands.
     pub wheels: [WheelSpeeds; ROBOTS_PER_TEAM],
-    /// The policy's decision, when a learned policy made one this frame.
-    pub decision: Option<coach_core::policy::Decision>,
+    /// The policy's decision, when it made one this frame.
+    pub decision: Option<Decision>,
 }
 
-/// Decides a team's formation and wheel commands, frame by frame.
-pub trait TeamController: Send {
-    /// A short name for logs and results.
-    fn name(&self) -> String;
-    /// Forget everything before a new match.
-    fn reset(&mut self) {}
-    /// The formation in force (used to place the team at restarts).
-    fn formation(&self) -> Formation;
-    /// One frame: the world in the team frame.
-    fn control(&mut self, world: &World, info: &MatchInfo) -> TeamOutput;
-    /// Imposes a formation from outside (the training environment's learner); returns whether
-    /// this controller takes one.
-    fn set_formation(&mut self, _formation: Formation) -> bool {
-        false
+impl From<TickOutput> for TeamOutput {
+    fn from(out: TickOutput) -> TeamOutput {
+        TeamOutput { formation: out.formation, wheels: out.wheels, decision: out.decision }
     }
 }
 
-/// A team that always plays one formation.
-#[derive(Clone, Debug)]
-pub struct FixedFormation {
-    /// The formation played.
+/// A formation chosen outside the loop (a training environment's learner), handed to the coach
+/// loop at its next decision.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImposedPolicy {
+    /// The formation the next decision answers.
     pub formation: Formation,
-    /// The role skills.
-    pub skills: TeamSkills,
+    /// The observation the last decision was given.
+    pub last_observation: Option<Observation>,
 }
 
-impl FixedFormation {
-    /// A team playing `formation` with the default skills.
-    pub fn new(formation: Formation) -> FixedFormation {
-        FixedFormation { formation, skills: TeamSkills::default() }
-    }
-}
-
-impl TeamController for FixedFormation {
-    fn name(&self) -> String {
-        format!("formation:{}", self.formation)
-    }
-
-    fn formation(&self) -> Formation {
-        self.formation
-    }
-
-    fn control(&mut self, world: &World, _info: &MatchInfo) -> TeamOutput {
-        TeamOutput { formation: self.formation, wheels: self.skills.commands(world, self.formation), decision: None }
-    }
-
-    fn set_formation(&mut self, formation: Formation) -> bool {
-        self.formation = formation;
-        true
+impl Policy for ImposedPolicy {
+    fn decide(&mut self, obs: &Observation) -> Result<Decision, PolicyError> {
+        self.last_observation = Some(*obs);
+        Ok(Decision::without_outputs(self.formation))
     }
 }
 
-/// The ball-position coach: defensive with the ball in its own third, balanced in the middle,
-/// offensive in the opponent's third, with hysteresis so it does not flicker on a boundary.
+/// Every policy a team can play.
 #[derive(Clone, Debug)]
-pub struct BallCoach {
-    /// The role skills.
-    pub skills: TeamSkills,
-    /// Ball x (team frame) below which the team defends.
-    pub defend_below: f32,
-    /// Ball x above which the team attacks.
-    pub attack_above: f32,
-    /// How far past a boundary the ball must go to change formation.
-    pub hysteresis: f32,
-    current: Formation,
+pub enum TeamPolicy {
+    /// One formation, always.
+    Fixed(FixedPolicy),
+    /// The formation from where the ball is.
+    Ball(BallPolicy),
+    /// A learned model, checked when it was loaded.
+    Learned(OwnedMlp),
+    /// The formation a training environment chooses.
+    Imposed(Box<ImposedPolicy>),
 }
 
-impl BallCoach {
-    /// Formation with the ball in the own third: goalkeeper and two defenders.
-    pub const DEFENSIVE: Formation = Formation([
-        coach_core::formation::Role::Goalkeeper,
-        coach_core::formation::Role::Defender,
-        coach_core::formation::Role::Defender,
-    ]);
-
-    /// A ball coach with thirds of the field as its zones.
-    pub fn new() -> BallCoach {
-        BallCoach {
-            skills: TeamSkills::default(),
-            defend_below: -0.25,
-            attack_above: 0.25,
-            hysteresis: 0.05,
-            current: Formation::BALANCED,
+impl Policy for TeamPolicy {
+    fn decide(&mut self, obs: &Observation) -> Result<Decision, PolicyError> {
+        match self {
+            TeamPolicy::Fixed(p) => p.decide(obs),
+            TeamPolicy::Ball(p) => p.decide(obs),
+            TeamPolicy::Learned(p) => p.decide(obs),
+            TeamPolicy::Imposed(p) => p.decide(obs),
         }
-    }
-
-    fn choose(&self, ball_x: f32) -> Formation {
-        let h = self.hysteresis;
-        let (low, high) = match self.current {
-            f if f == Self::DEFENSIVE => (self.defend_below + h, self.attack_above),
-            f if f == Formation::OFFENSIVE => (self.defend_below, self.attack_above - h),
-            _ => (self.defend_below - h, self.attack_above + h),
-        };
-        if ball_x < low {
-            Self::DEFENSIVE
-        } else if ball_x > high {
-            Formation::OFFENSIVE
-        } else {
-            Formation::BALANCED
-        }
-    }
-}
-
-impl Default for BallCoach {
-    fn default() -> Self {
-        BallCoach::new()
-    }
-}
-
-impl TeamController for BallCoach {
-    fn name(&self) -> String {
-        "ball-coach".to_string()
     }
 
     fn reset(&mut self) {
-        self.current = Formation::BALANCED;
+        match self {
+            TeamPolicy::Fixed(p) => p.reset(),
+            TeamPolicy::Ball(p) => p.reset(),
+            TeamPolicy::Learned(p) => p.reset(),
+            TeamPolicy::Imposed(p) => p.reset(),
+        }
+    }
+}
+
+/// A team: coach-core's coach loop around its policy, with the default skills and timing (a
+/// decision every 60 frames, 100 ms vision timeout).
+pub struct Team {
+    coach: Coach<TeamPolicy>,
+    name: String,
+}
+
+impl Team {
+    /// A team called `name` playing `policy` with coach-core's default timing.
+    pub fn new(name: String, policy: TeamPolicy) -> Team {
+        Team::with_config(name, policy, CoachConfig::default())
     }
 
-    fn formation(&self) -> Formation {
-        self.current
+    /// A team with its own decision interval and vision timeout.
+    pub fn with_config(name: String, policy: TeamPolicy, config: CoachConfig) -> Team {
+        Team { coach: Coach::new(policy, TeamSkills::default(), config), name }
     }
 
-    fn control(&mut self, world: &World, _info: &MatchInfo) -> TeamOutput {
-        self.current = self.choose(world.ball.pos.x);
-        TeamOutput { formation: self.current, wheels: self.skills.commands(world, self.current), decision: None }
+    /// A training environment's learner: its decisions answer the formation last
+    /// [`impose`](Team::impose)d.
+    pub fn learner(config: CoachConfig) -> Team {
+        let policy = ImposedPolicy { formation: config.initial_formation, last_observation: None };
+        Team::with_config("learner".to_string(), TeamPolicy::Imposed(Box::new(policy)), config)
+    }
+
+    /// The name it plays under (its team spec).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// One frame: the validated world in the team frame, or why vision refused it.
+    pub fn tick(&mut self, now_us: u64, world: Result<&World, WorldError>, info: &MatchInfo) -> TickOutput {
+        self.coach.tick(now_us, world, info)
+    }
+
+    /// No frame came: the last commands until the vision timeout, then stop.
+    pub fn idle(&mut self, now_us: u64) -> TickOutput {
+        self.coach.idle(now_us)
+    }
+
+    /// A new match or half: the frame stack, formation and policy start over.
+    pub fn reset(&mut self) {
+        self.coach.reset();
+    }
+
+    /// The formation in force (used to place the team at restarts).
+    pub fn formation(&self) -> Formation {
+        self.coach.formation()
+    }
+
+    /// What the coach loop has done.
+    pub fn stats(&self) -> CoachStats {
+        self.coach.stats()
+    }
+
+    /// The coach loop.
+    pub fn coach(&self) -> &Coach<TeamPolicy> {
+        &self.coach
+    }
+
+    /// Sets the formation a learner's next decision answers; `false` (and nothing changed) for
+    /// a team that chooses its own.
+    pub fn impose(&mut self, formation: Formation) -> bool {
+        match self.coach.policy_mut() {
+            TeamPolicy::Imposed(p) => {
+                p.formation = formation;
+                true
+            }
+            _ => false,
+        }
     }
 }
 
@@ -251,15 +275,15 @@ impl fmt::Display for TeamSpec {
 }
 
 impl TeamSpec {
-    /// A fresh controller for this team.
-    pub fn build(&self) -> Box<dyn TeamController> {
-        match self {
-            TeamSpec::Fixed(f) => Box::new(FixedFormation::new(*f)),
-            TeamSpec::BallCoach => Box::new(BallCoach::new()),
-            TeamSpec::Learned(l) => {
-                Box::new(crate::learned::LearnedTeam::new(format!("onnx:{}", l.path.display()), (*l.policy).clone()))
-            }
-        }
+    /// A fresh team playing this spec. A fixed formation is in force from the start (so it is
+    /// placed in it at kick-offs); the others start balanced until their first decision.
+    pub fn build(&self) -> Team {
+        let (policy, initial_formation) = match self {
+            TeamSpec::Fixed(f) => (TeamPolicy::Fixed(FixedPolicy(*f)), *f),
+            TeamSpec::BallCoach => (TeamPolicy::Ball(BallPolicy::new()), Formation::BALANCED),
+            TeamSpec::Learned(l) => (TeamPolicy::Learned((*l.policy).clone()), Formation::BALANCED),
+        };
+        Team::with_config(self.to_string(), policy, CoachConfig { initial_formation, ..CoachConfig::default() })
     }
 }
 
@@ -286,19 +310,46 @@ mod tests {
     }
 
     #[test]
-    fn the_ball_coach_follows_the_ball_with_hysteresis() {
-        let mut coach = BallCoach::new();
-        let mut at = |x: f32| {
-            let world = World { ball: Ball { pos: Vec2::new(x, 0.0), vel: Vec2::zeros() }, ..World::default() };
-            coach.control(&world, &MatchInfo::KICK_OFF).formation
-        };
-        assert_eq!(at(0.0), Formation::BALANCED);
-        assert_eq!(at(0.28), Formation::BALANCED, "inside the hysteresis band");
-        assert_eq!(at(0.31), Formation::OFFENSIVE);
-        assert_eq!(at(0.22), Formation::OFFENSIVE, "holds until the ball is clearly back");
-        assert_eq!(at(0.19), Formation::BALANCED);
-        assert_eq!(at(-0.5), BallCoach::DEFENSIVE);
-        assert_eq!(at(-0.22), BallCoach::DEFENSIVE);
-        assert_eq!(at(-0.1), Formation::BALANCED);
+    fn the_ball_coach_decides_from_the_ball_once_a_decision_interval() {
+        let mut team = TeamSpec::BallCoach.build();
+        let at = |x: f32| World { ball: Ball { pos: Vec2::new(x, 0.0), vel: Vec2::zeros() }, ..World::default() };
+        let mut tick = |t: u64, x: f32| team.tick(t * 16_667, Ok(&at(x)), &MatchInfo::KICK_OFF).formation;
+        assert_eq!(tick(0, 0.5), Formation::OFFENSIVE, "the first frame decides");
+        for t in 1..60 {
+            assert_eq!(tick(t, -0.5), Formation::OFFENSIVE, "held until the next decision");
+        }
+        assert_eq!(tick(60, -0.5), BallPolicy::DEFENSIVE);
+    }
+
+    #[test]
+    fn a_learner_answers_the_imposed_formation_with_what_it_saw() {
+        let mut learner = Team::learner(CoachConfig::default());
+        assert!(learner.impose(Formation::HEAVILY_OFFENSIVE));
+        let world = World::default();
+        let expected = learner.coach().preview(&world, &MatchInfo::KICK_OFF).unwrap();
+        let out = learner.tick(0, Ok(&world), &MatchInfo::KICK_OFF);
+        assert_eq!(out.formation, Formation::HEAVILY_OFFENSIVE);
+        let TeamPolicy::Imposed(p) = learner.coach().policy() else { unreachable!() };
+        assert_eq!(p.last_observation, Some(expected));
+        assert!(!TeamSpec::BallCoach.build().impose(Formation::BALANCED), "other teams choose their own");
+    }
+
+    #[test]
+    fn reset_starts_the_loop_and_the_policy_over() {
+        let mut team = TeamSpec::BallCoach.build();
+        let world = World { ball: Ball { pos: Vec2::new(0.5, 0.0), vel: Vec2::zeros() }, ..World::default() };
+        team.tick(0, Ok(&world), &MatchInfo::KICK_OFF);
+        assert_eq!(team.formation(), Formation::OFFENSIVE);
+        team.reset();
+        assert_eq!(team.formation(), Formation::BALANCED);
+        assert!(team.coach().decision_due());
+    }
+
+    #[test]
+    fn a_refused_frame_stops_the_team() {
+        let mut team = TeamSpec::Fixed(Formation::BALANCED).build();
+        let out = team.tick(0, Err(WorldError::BallMissing), &MatchInfo::KICK_OFF);
+        assert_eq!(out.wheels, [WheelSpeeds::STOP; ROBOTS_PER_TEAM]);
+        assert!(out.stopped.is_some());
     }
 }

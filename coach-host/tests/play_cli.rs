@@ -53,7 +53,7 @@ fn json_has_one_object_per_match_with_the_documented_fields() {
             assert!(v.get(field).is_some(), "missing {field} in {line}");
         }
         assert_eq!(v["seed"], i as u64);
-        assert_eq!(v["yellow"], "formation:GAA");
+        assert_eq!(v["yellow"], "offensive");
         assert_eq!(v["blue"], "formation:DDA");
         assert!(v["frames"].as_u64().unwrap() >= 360);
     }

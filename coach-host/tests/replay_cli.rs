@@ -48,7 +48,7 @@ fn a_recorded_match_checks_identical() {
     assert_eq!(out.status.code(), Some(0), "{}", text(&out));
     let t = text(&out);
     assert!(
-        t.contains("identical: 600 frames") && t.contains("10 decisions") && t.contains("3600 wheel commands"),
+        t.contains("identical: 600 frames") && t.contains("20 decisions") && t.contains("3600 wheel commands"),
         "{t}"
     );
     let out = coach(&["replay", path.to_str().unwrap()]);

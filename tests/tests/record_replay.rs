@@ -56,7 +56,7 @@ fn a_recorded_match_replays_identically() {
     };
     assert_eq!(summary.frames, 600);
     assert_eq!(summary.answers, 1200);
-    assert_eq!(summary.decisions, 10, "the learned team decides every 60 frames");
+    assert_eq!(summary.decisions, 20, "each team decides every 60 frames from the start of each 300-frame half");
     assert_eq!(summary.wheel_commands, 3600);
     assert!(summary.radio_bytes >= 1200 * 10, "{summary:?}");
     assert_eq!(summary.tail, None);

@@ -17,7 +17,6 @@ use coach_host::net::fira::{Environment, Packet};
 use coach_host::net::referee::{CallKind, RefereeCall, Restart, RestartKind};
 use coach_host::net::vssref::{Color, Half, VssRefCommand, VssRefPlacement};
 use coach_host::run::bench::fake_environment;
-use coach_host::run::brain::Brain;
 use coach_host::run::runner::{EXIT_STOPS, RunError, RunSettings, RunStats, Runner};
 use coach_host::team::TeamSpec;
 use prost::Message;
@@ -60,7 +59,7 @@ impl Harness {
         };
         let output = FiraSimOutput::new(commands.local_addr().unwrap(), TeamColor::Yellow).unwrap();
         let mut runner =
-            Runner::bind(settings, Brain::new(&TeamSpec::Fixed(Formation::BALANCED)), Box::new(output)).unwrap();
+            Runner::bind(settings, TeamSpec::Fixed(Formation::BALANCED).build(), Box::new(output)).unwrap();
         let (vision, referee) = (runner.vision_addr().unwrap(), runner.referee_addr().unwrap());
         let stop = Arc::new(AtomicBool::new(false));
         let flag = Arc::clone(&stop);

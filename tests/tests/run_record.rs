@@ -19,7 +19,6 @@ use coach_host::net::referee::{CallKind, RefereeCall, Restart, RestartKind};
 use coach_host::net::vssref::Half;
 use coach_host::recording::{self, CheckOutcome, CheckSummary, Clock, FrameRecord, Recording, RecordingWriter};
 use coach_host::run::bench::fake_environment;
-use coach_host::run::brain::Brain;
 use coach_host::run::record::{RUN_SOURCE, RunEvent, RunRecorder};
 use coach_host::run::runner::{EXIT_STOPS, RunSettings, RunStats, Runner};
 use coach_host::team::TeamSpec;
@@ -66,7 +65,7 @@ impl Session {
         };
         let spec = ddpg();
         let output = FiraSimOutput::new(commands.local_addr().unwrap(), TeamColor::Yellow).unwrap();
-        let mut runner = Runner::bind(settings, Brain::new(&spec), Box::new(output)).unwrap();
+        let mut runner = Runner::bind(settings, spec.build(), Box::new(output)).unwrap();
         runner.set_recorder(Box::new(RunRecorder::create(path, TeamColor::Yellow, &spec).expect("recording created")));
         let (vision, referee) = (runner.vision_addr().unwrap(), runner.referee_addr().unwrap());
         let stop = Arc::new(AtomicBool::new(false));

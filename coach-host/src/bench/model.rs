@@ -91,7 +91,7 @@ impl BenchModel {
     }
 
     /// The no_std network over `buffer` (from [`BenchModel::weight_buffer`]).
-    pub fn mlp<'a>(&self, buffer: &'a mut [f32]) -> Result<Mlp<'a>> {
+    pub fn mlp<'a>(&self, buffer: &'a mut [f32]) -> Result<Mlp<&'a [f32]>> {
         Mlp::open(&self.blob, buffer).map_err(|e| anyhow::anyhow!("{}: {e}", self.description))
     }
 

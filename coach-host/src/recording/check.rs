@@ -1,15 +1,16 @@
 //! `coach replay FILE --check`: feeds a recording's vision frames through fresh controllers and
 //! checks that every decision, formation, wheel command and radio byte comes out the same.
 //!
-//! The check depends on no physics: each team's controller is rebuilt from the header's team
-//! spec, and frame by frame is given exactly what the recording says it was given (the raw
-//! vision frame, validated by coach-core for its colour and side, and the score and clock). A
-//! frame whose vision coach-core refuses leaves the controller unasked and the team stopped, as
-//! in the simulator. Learned teams must use the same model file bytes as when recorded.
+//! The check depends on no physics: each team's coach loop ([`Team`]) is rebuilt from the
+//! header's team spec, and frame by frame is given exactly what the recording says it was given
+//! (the frame's time, the raw vision frame, validated by coach-core for its colour and side, and
+//! the score and clock). A frame whose vision coach-core refuses is given to the loop as refused,
+//! which stops the team, as in the simulator. Learned teams must use the same model file bytes as
+//! when recorded. A simulated match starts its teams over after the frame the referee called half
+//! time in; the replay does the same.
 //!
-//! A live recording ([`Clock::Wall`], `coach run --record`) is replayed through the loop's own
-//! coach ([`Brain`]), given each frame's recorded time, and its events
-//! ([`crate::run::record::RunEvent`]) say what the loop did that the coach did not see:
+//! A live recording ([`Clock::Wall`], `coach run --record`) is replayed the same way, and its
+//! events ([`crate::run::record::RunEvent`]) say what the loop did that the coach did not see:
 //!
 //! - a referee call that changed sides reset the coach: the replay resets it there;
 //! - a stop sent between frames took a sequence number: its bytes are rebuilt and compared, and
@@ -30,9 +31,8 @@ use super::RecordingError;
 use super::format::{Clock, FrameRecord, ModelFingerprint, TeamRecord};
 use super::reader::{Recording, Tail};
 use super::recorder::team_record;
-use crate::run::brain::Brain;
 use crate::run::record::RunEvent;
-use crate::team::{TeamController, TeamOutput, TeamSpec};
+use crate::team::{Team, TeamOutput, TeamSpec};
 
 /// Why a recording could not be checked at all.
 #[non_exhaustive]
@@ -159,15 +159,9 @@ pub enum CheckOutcome {
     Differs(Difference, CheckSummary),
 }
 
-/// What answers for a team on replay: a match's controller, or a live run's coach loop.
-enum Engine {
-    Controller(Box<dyn TeamController>),
-    Live(Box<Brain>),
-}
-
 struct Replayer {
     color: TeamColor,
-    engine: Engine,
+    team: Team,
     seq: u16,
     /// The coach's own commands of a held live frame, as bits, from its event.
     held: Option<[[u32; 2]; ROBOTS_PER_TEAM]>,
@@ -175,30 +169,15 @@ struct Replayer {
 
 impl Replayer {
     fn reset(&mut self) {
-        match &mut self.engine {
-            Engine::Controller(c) => c.reset(),
-            Engine::Live(b) => b.reset(),
-        }
+        self.team.reset();
     }
 
     /// The answer to one frame; for a held live frame, checks the coach's own commands first.
     fn answer(&mut self, frame: &FrameRecord, recorded: &TeamRecord) -> Result<TeamOutput, (String, String, String)> {
         let info = recorded.info.into();
         let world = World::from_raw(&frame.raw, self.color, recorded.side);
-        let stopped =
-            |formation| TeamOutput { formation, wheels: [WheelSpeeds::STOP; ROBOTS_PER_TEAM], decision: None };
-        let brain = match &mut self.engine {
-            Engine::Controller(c) => {
-                return Ok(match world {
-                    Ok(world) => c.control(&world, &info),
-                    Err(_) => stopped(c.formation()),
-                });
-            }
-            Engine::Live(b) => b,
-        };
-        let Ok(world) = world else { return Ok(stopped(brain.formation())) };
-        let tick = brain.tick(frame.time_us, &world, &info);
-        let mut out = TeamOutput { formation: tick.formation, wheels: tick.wheels, decision: tick.decision };
+        let tick = self.team.tick(frame.time_us, world.as_ref().map_err(|e| *e), &info);
+        let mut out = TeamOutput::from(tick);
         if let Some(held) = self.held.take() {
             for (id, (w, bits)) in tick.wheels.iter().zip(held).enumerate() {
                 if [w.left.to_bits(), w.right.to_bits()] != bits {
@@ -271,18 +250,13 @@ fn rebuild(recording: &Recording<impl Read>) -> Result<Vec<Replayer>, CheckError
                 return Err(CheckError::ModelChanged { color, spec: team.spec.clone(), recorded, now });
             }
         }
-        let engine = match header.clock {
-            Clock::Simulated => {
-                let mut controller = spec.build();
-                controller.reset();
-                Engine::Controller(controller)
-            }
-            Clock::Wall => Engine::Live(Box::new(Brain::new(&spec))),
-        };
-        replayers.push(Replayer { color, engine, seq: 0, held: None });
+        replayers.push(Replayer { color, team: spec.build(), seq: 0, held: None });
     }
     Ok(replayers)
 }
+
+/// How a simulated match records the referee's half-time call.
+const HALF_TIME_JSON: &str = r#"{"kind":"half_time"}"#;
 
 fn bits(w: &WheelSpeeds) -> (u32, u32) {
     (w.left.to_bits(), w.right.to_bits())
@@ -358,6 +332,11 @@ pub fn check<R: Read>(mut recording: Recording<R>) -> Result<CheckOutcome, Check
             summary.wheel_commands += ROBOTS_PER_TEAM as u64;
             summary.radio_bytes += recorded.radio.len() as u64;
         }
+        if !live && frame.events.iter().any(|e| e.json == HALF_TIME_JSON) {
+            for r in &mut replayers {
+                r.reset();
+            }
+        }
         summary.frames += 1;
     }
     summary.tail = recording.tail();
@@ -367,4 +346,15 @@ pub fn check<R: Read>(mut recording: Recording<R>) -> Result<CheckOutcome, Check
 /// Opens the recording at `path` and checks it.
 pub fn check_file(path: &Path) -> Result<CheckOutcome, CheckError> {
     check(Recording::open(path)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_half_time_call_is_recognised_as_recorded() {
+        let json = serde_json::to_string(&crate::sim::referee::EventKind::HalfTime).unwrap();
+        assert_eq!(json, HALF_TIME_JSON);
+    }
 }

@@ -41,10 +41,7 @@ pub fn team_record(color: TeamColor, side: Side, info: MatchInfo, out: &TeamOutp
     }
 }
 
-/// Microseconds from the first frame to frame number `frame`.
-pub fn frame_time_us(frame: u64, frame_dt: f32) -> u64 {
-    (frame as f64 * f64::from(frame_dt) * 1e6).round() as u64
-}
+pub use crate::sim::game::frame_time_us;
 
 /// The header of a recording of the match `config` between `yellow` and `blue`; reads the
 /// model files of learned teams to fingerprint them.

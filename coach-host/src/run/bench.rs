@@ -16,7 +16,6 @@ use anyhow::{Context, Result};
 use coach_core::world::TeamColor;
 use prost::Message;
 
-use super::brain::Brain;
 use super::runner::{RunSettings, Runner};
 use super::status::quantile;
 use crate::net::command::FiraSimOutput;
@@ -116,7 +115,7 @@ pub fn measure(args: &RunBenchArgs) -> Result<(TeamSpec, Latency, Latency)> {
         duration: Some(Duration::from_secs(600)),
         status_every: None,
     };
-    let mut runner = Runner::bind(settings, Brain::new(&policy), Box::new(output))?;
+    let mut runner = Runner::bind(settings, policy.build(), Box::new(output))?;
     runner.keep_latencies();
     let vision = runner.vision_addr()?;
     let stop = Arc::new(AtomicBool::new(false));

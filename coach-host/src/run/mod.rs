@@ -5,7 +5,6 @@
 //! | module | what it is |
 //! |---|---|
 //! | [`config`] | flags over a TOML file over defaults |
-//! | [`brain`] | the team spec as a coach-core coach loop |
 //! | [`runner`] | the loop: sockets, safety, referee, placements, the recorder's hook |
 //! | [`status`] | the live status line |
 //! | [`radio_output`] | the serial radio as a command output |
@@ -17,7 +16,6 @@
 //! exits.
 
 pub mod bench;
-pub mod brain;
 pub mod config;
 pub mod match_clock;
 pub mod radio_output;
@@ -96,12 +94,12 @@ pub fn command(args: &RunArgs) -> Result<()> {
     let plan = config::resolve(args)?;
     init_logging();
     let (output, sent) = open_logged_output(&plan.output, plan.settings.team, plan.record.is_some())?;
-    let brain = brain::Brain::new(&plan.policy);
+    let coach = plan.policy.build();
     tracing::info!(team = ?plan.settings.team, side = ?plan.settings.first_half_side, policy = %plan.policy,
         vision = %plan.settings.vision, referee = ?plan.settings.referee, "coach run starting");
     let (team, first_half_side, half_secs) =
         (plan.settings.team, plan.settings.first_half_side, plan.settings.half_secs);
-    let mut runner = Runner::bind(plan.settings, brain, output)?;
+    let mut runner = Runner::bind(plan.settings, coach, output)?;
     let recording = match &plan.record {
         Some(path) => {
             let mut recorder = record::RunRecorder::create(path, team, &plan.policy)

@@ -41,12 +41,12 @@ use coach_core::world::{ROBOTS_PER_TEAM, RawFrame, TeamColor, World};
 use prost::Message;
 use tracing::{debug, info, warn};
 
-use super::brain::Brain;
 use super::status::StatusWindow;
 use crate::net::command::CommandOutput;
 use crate::net::referee::{self, CallKind, RefereeCall};
 use crate::net::socket::{self, MAX_DATAGRAM};
 use crate::net::vision::{SkipCounts, VisionDecoder, VisionFrame};
+use crate::team::Team;
 
 /// Longest wait for a vision datagram before the loop looks at the referee and the clock.
 pub const POLL: Duration = Duration::from_millis(2);
@@ -224,7 +224,7 @@ pub enum RunError {
 /// The loop, its sockets and its state.
 pub struct Runner {
     settings: RunSettings,
-    brain: Brain,
+    coach: Team,
     output: Box<dyn CommandOutput>,
     vision: UdpSocket,
     referee: Option<UdpSocket>,
@@ -258,7 +258,7 @@ fn is_timeout(e: &io::Error) -> bool {
 
 impl Runner {
     /// Opens the sockets; nothing is sent yet.
-    pub fn bind(settings: RunSettings, brain: Brain, output: Box<dyn CommandOutput>) -> Result<Runner, RunError> {
+    pub fn bind(settings: RunSettings, coach: Team, output: Box<dyn CommandOutput>) -> Result<Runner, RunError> {
         let vision = bind("the vision socket", settings.vision, settings.iface)?;
         vision.set_read_timeout(Some(POLL)).map_err(|source| RunError::Read { what: "vision", source })?;
         let (referee, placement_tx) = match settings.referee {
@@ -279,7 +279,7 @@ impl Runner {
             side: settings.first_half_side,
             clock: super::match_clock::MatchClock::new(settings.team, settings.half_secs),
             settings,
-            brain,
+            coach,
             output,
             vision,
             referee,
@@ -433,7 +433,7 @@ impl Runner {
         self.clock.on_frame(self.frame.step, ball, self.side, self.play == PlayState::Running);
         let now_us = self.now_us(received);
         let info = self.match_info();
-        let tick = self.brain.tick(now_us, &world, &info);
+        let tick = self.coach.tick(now_us, Ok(&world), &info);
         self.last_tick = received;
         self.vision_seen = true;
         if self.vision_lost {
@@ -508,7 +508,7 @@ impl Runner {
             return;
         }
         self.last_tick = now;
-        let out = self.brain.idle(self.now_us(now));
+        let out = self.coach.idle(self.now_us(now));
         if out.stopped != Some(StopReason::VisionLost) {
             return;
         }
@@ -562,7 +562,7 @@ impl Runner {
             if side != self.side {
                 info!(?side, half = ?call.half, "the teams changed sides");
                 self.side = side;
-                self.brain.reset();
+                self.coach.reset();
                 reset = true;
             }
         }
@@ -574,7 +574,7 @@ impl Runner {
             CallKind::GameOn => PlayState::Running,
             CallKind::Restart(restart) => {
                 let (situation, kicking) = restart.for_team(self.settings.team, self.side);
-                let placed = placement::place(situation, kicking, self.brain.formation());
+                let placed = placement::place(situation, kicking, self.coach.formation());
                 let message = referee::placement_message(self.settings.team, self.side, &placed);
                 if let Some(tx) = self.placement_tx.as_ref() {
                     match tx.send_to(&message.encode_to_vec(), self.settings.placements) {
@@ -618,8 +618,8 @@ impl Runner {
             f.p50_us,
             f.p99_us,
             f.max_us,
-            self.brain.name(),
-            self.brain.formation(),
+            self.coach.name(),
+            self.coach.formation(),
             self.play,
             if self.vision_lost { " | VISION LOST" } else { "" },
             self.output.link_state(),

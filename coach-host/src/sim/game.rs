@@ -1,9 +1,11 @@
-//! One simulated match: physics, referee and two team controllers, frame by frame.
+//! One simulated match: physics, referee and two teams, frame by frame.
 //!
 //! Each frame runs the deployment path: the physics state becomes a raw vision frame, each team
 //! validates it into its own team-relative [`World`] (exactly as `coach run` does with FIRASim
-//! vision), its controller answers with wheel speeds, the physics advances one frame, and the
-//! referee judges the result. A restart places both teams with coach-core's placements. Vision
+//! vision), its coach loop ([`Team`]) is given it with the frame's time and answers with wheel
+//! speeds, the physics advances one frame, and the referee judges the result. A restart places
+//! both teams with coach-core's placements; a new half starts both coach loops over, as
+//! `coach run` does at the referee's second-half call. Vision
 //! carries seeded Gaussian noise, as a camera does, so matches with different seeds differ. The
 //! whole trajectory is folded into a 64-bit FNV-1a digest: the same seed and the same binary give
 //! the same digest.
@@ -15,7 +17,7 @@ use coach_core::formation::Formation;
 use coach_core::observation::MatchInfo;
 use coach_core::placement::Situation;
 use coach_core::robot::WheelSpeeds;
-use coach_core::world::{ROBOTS_PER_TEAM, RawBall, RawFrame, RawRobot, TeamColor, World};
+use coach_core::world::{ROBOTS_PER_TEAM, RawBall, RawFrame, RawRobot, TeamColor, World, WorldError};
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use rand_pcg::Pcg64Mcg;
@@ -25,7 +27,7 @@ use super::judging::{self, color_index};
 use super::physics::{NUM_ROBOTS, Physics, PhysicsConfig};
 use super::realism::{Realism, RealismTracker};
 use super::referee::{Event, Referee, RefereeConfig, Restart};
-use crate::team::{TeamController, TeamOutput};
+use crate::team::{Team, TeamOutput};
 
 /// How a match is played.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -162,7 +164,7 @@ pub struct Match {
     config: MatchConfig,
     physics: Physics,
     referee: Referee,
-    teams: [Box<dyn TeamController>; 2],
+    teams: [Team; 2],
     frames: u64,
     digest: Digest,
     formation_frames: [[u32; 27]; 2],
@@ -183,7 +185,7 @@ fn jitter(seed: u64, slot: u64) -> f32 {
 
 impl Match {
     /// A match at its first kick-off, yellow kicking off.
-    pub fn new(config: MatchConfig, yellow: Box<dyn TeamController>, blue: Box<dyn TeamController>) -> Match {
+    pub fn new(config: MatchConfig, yellow: Team, blue: Team) -> Match {
         let mut m = Match {
             config,
             physics: Physics::new(config.physics),
@@ -267,7 +269,11 @@ impl Match {
 
     /// The world as `color` sees it this frame, or `None` if vision would be refused.
     pub fn world(&self, color: TeamColor) -> Option<World> {
-        World::from_raw(&self.last_raw, color, self.referee.side(color)).ok()
+        self.validated(color).ok()
+    }
+
+    fn validated(&self, color: TeamColor) -> Result<World, WorldError> {
+        World::from_raw(&self.last_raw, color, self.referee.side(color))
     }
 
     /// Rearranges the field by hand (tests and scripted situations), then refreshes vision.
@@ -276,9 +282,14 @@ impl Match {
         self.last_raw = self.vision();
     }
 
-    /// A team's controller.
-    pub fn team_mut(&mut self, color: TeamColor) -> &mut dyn TeamController {
-        self.teams[color_index(color)].as_mut()
+    /// A team.
+    pub fn team(&self, color: TeamColor) -> &Team {
+        &self.teams[color_index(color)]
+    }
+
+    /// A team, to change it between frames.
+    pub fn team_mut(&mut self, color: TeamColor) -> &mut Team {
+        &mut self.teams[color_index(color)]
     }
 
     /// Plays one frame and returns the restart the referee called, if any.
@@ -301,21 +312,28 @@ impl Match {
             },
             controlled: false,
         });
+        let now_us = frame_time_us(self.frames, self.config.referee.frame_dt);
         for view in teams.iter_mut() {
             let c = color_index(view.color);
-            let Some(world) = self.world(view.color) else {
-                continue;
-            };
-            let out = self.teams[c].control(&world, &view.info);
-            self.formation_frames[c][usize::from(out.formation.index())] += 1;
+            let world = self.validated(view.color);
+            view.controlled = world.is_ok();
+            let out = TeamOutput::from(self.teams[c].tick(now_us, world.as_ref().map_err(|e| *e), &view.info));
+            if view.controlled {
+                self.formation_frames[c][usize::from(out.formation.index())] += 1;
+            }
             commands[c * ROBOTS_PER_TEAM..(c + 1) * ROBOTS_PER_TEAM].copy_from_slice(&out.wheels);
             view.output = out;
-            view.controlled = true;
         }
         let events_before = self.referee.events().len();
+        let half_before = self.referee.half();
         let restart =
             judging::judged_step(&mut self.physics, &mut self.referee, &commands, self.config.referee.frame_dt);
         self.frames += 1;
+        if self.referee.half() != half_before {
+            for team in self.teams.iter_mut() {
+                team.reset();
+            }
+        }
         let robots = self.physics.robots();
         self.realism.observe_speeds(self.physics.ball().vel.norm(), robots.map(|r| r.vel.norm()));
         if let Some(r) = restart {
@@ -352,8 +370,8 @@ impl Match {
         let r = &self.referee;
         MatchResult {
             seed: self.config.seed,
-            yellow: self.teams[0].name(),
-            blue: self.teams[1].name(),
+            yellow: self.teams[0].name().to_string(),
+            blue: self.teams[1].name().to_string(),
             goals_yellow: r.goals(TeamColor::Yellow),
             goals_blue: r.goals(TeamColor::Blue),
             penalties_yellow: r.penalties(TeamColor::Yellow),
@@ -378,6 +396,11 @@ impl Match {
     }
 }
 
+/// Microseconds from the first frame to frame number `frame`: the time a match gives its teams.
+pub fn frame_time_us(frame: u64, frame_dt: f32) -> u64 {
+    (frame as f64 * f64::from(frame_dt) * 1e6).round() as u64
+}
+
 /// The seed of the last of `matches` matches seeded from `first` on (match `i` plays seed
 /// `first + i`), or `None` when that runs past `u64::MAX`.
 pub fn last_seed(first: u64, matches: u32) -> Option<u64> {
@@ -385,7 +408,7 @@ pub fn last_seed(first: u64, matches: u32) -> Option<u64> {
 }
 
 /// Plays one whole match.
-pub fn play(config: MatchConfig, yellow: Box<dyn TeamController>, blue: Box<dyn TeamController>) -> MatchResult {
+pub fn play(config: MatchConfig, yellow: Team, blue: Team) -> MatchResult {
     let mut m = Match::new(config, yellow, blue);
     m.run();
     m.result()

@@ -253,14 +253,14 @@ pub fn train(
                 if done[i] {
                     continue;
                 }
-                replay.push(&obs[i], &actions[i], s.reward, &s.obs, s.done);
+                replay.push(&obs[i], &actions[i], s.reward, &s.obs, false);
                 returns[i] += s.reward;
                 counts[i][usize::from(formations[i].index())] += 1;
                 goals[i].0 += u32::from(s.info.goals_for);
                 goals[i].1 += u32::from(s.info.goals_against);
                 goals[i].2 += u32::from(s.info.penalties);
                 obs[i] = s.obs;
-                done[i] = s.done;
+                done[i] = s.truncated;
                 total_steps += 1;
                 update_credit += config.updates_per_step;
             }

@@ -1,27 +1,34 @@
 //! The coach's training environment: one simulated match seen as a reinforcement-learning task.
 //!
 //! `reset(seed, opponent)` starts a match and returns the first observation; `step(formation)`
-//! imposes the learner's formation for one decision interval (60 frames by default, the paper's
-//! one decision a second), plays those frames and returns the next observation, the reward, whether
-//! the episode is over, and what happened. Observations come from coach-core's [`Coach::observe`],
-//! pushed every frame exactly as `coach run` does, and the reward from coach-core's reward terms:
-//! the ball-potential gradient each frame, plus goals and penalties as the referee called them.
-//! The learner's robots are driven by coach-core's skills for the imposed formation, so what is
-//! learned is what will be deployed. A [`VecEnv`] steps several environments over the cores.
+//! hands the learner's formation to its coach loop for one decision interval (60 frames by
+//! default, the paper's one decision a second), plays those frames and returns the next
+//! observation, the reward, whether the episode ended, and what happened.
+//!
+//! The learner is a [`Team`] like every other: coach-core's coach loop, whose decisions answer
+//! the imposed formation ([`Team::learner`]). So it observes, decides, sanitises its wheel
+//! speeds, and starts over at half time exactly as `coach run` does, and the observation a step
+//! returns is the one its next decision is given ([`Coach::preview`]). A step ends early where
+//! the loop decides early: at the first frame of the second half, after the half-time reset.
+//! The reward comes from coach-core's reward terms: the ball-potential gradient each frame, plus
+//! goals and penalties as the referee called them.
+//!
+//! A match ends only by its clock, so every episode ends in a time limit: [`Step::truncated`],
+//! never a terminal state. A learner must bootstrap from the last observation (it carries the
+//! time left), as CleanRL's trainers do with gymnasium's `truncated`. A [`VecEnv`] steps several
+//! environments over the cores.
 
 use coach_core::coach::{Coach, CoachConfig};
 use coach_core::formation::{FORMATION_COUNT, Formation};
-use coach_core::observation::Observation;
-use coach_core::policy::FixedPolicy;
+use coach_core::observation::{OBS_DIM, Observation};
 use coach_core::reward::{self, FrameEvents, RewardTerms, RewardWeights};
-use coach_core::skills::TeamSkills;
 use coach_core::world::TeamColor;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::sim::game::{Match, MatchConfig};
 use crate::sim::referee::RefereeConfig;
-use crate::team::{FixedFormation, TeamSpec};
+use crate::team::{Team, TeamSpec};
 
 /// How long an episode lasts.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -29,7 +36,7 @@ use crate::team::{FixedFormation, TeamSpec};
 pub enum EpisodeLength {
     /// The first half of a match.
     Half,
-    /// A whole match, both halves.
+    /// A whole match: both halves, the sides changed at half time.
     Match,
 }
 
@@ -42,7 +49,8 @@ pub struct EnvConfig {
     pub episode: EpisodeLength,
     /// Frames between two decisions (the paper: 60, one a second).
     pub decision_frames: u32,
-    /// Weights of the reward terms (defaults: the paper's).
+    /// Weights of the reward terms (defaults: the paper's event weights; see
+    /// [`RewardWeights`]).
     pub reward: RewardWeights,
     /// Standard deviation of the simulated vision noise on positions, metres.
     pub vision_position_sd: f32,
@@ -52,7 +60,7 @@ impl Default for EnvConfig {
     fn default() -> Self {
         EnvConfig {
             half_secs: 300.0,
-            episode: EpisodeLength::Half,
+            episode: EpisodeLength::Match,
             decision_frames: 60,
             reward: RewardWeights::default(),
             vision_position_sd: MatchConfig::default().vision_position_sd,
@@ -78,12 +86,12 @@ pub struct StepInfo {
 /// The result of one step.
 #[derive(Clone, Debug)]
 pub struct Step {
-    /// The observation after the step.
+    /// The observation the learner's next decision is given.
     pub obs: Observation,
     /// The reward earned during the step.
     pub reward: f32,
-    /// Whether the episode is over.
-    pub done: bool,
+    /// Whether the episode ended by its time limit (every episode does; see the module doc).
+    pub truncated: bool,
     /// What happened.
     pub info: StepInfo,
 }
@@ -93,7 +101,6 @@ pub struct CoachEnv {
     config: EnvConfig,
     learner: TeamColor,
     game: Match,
-    coach: Coach<FixedPolicy>,
     obs: Observation,
 }
 
@@ -105,46 +112,44 @@ impl CoachEnv {
     /// A fresh environment: `reset` has already been called with `seed` and `opponent`.
     pub fn new(config: EnvConfig, seed: u64, opponent: &TeamSpec) -> (CoachEnv, Observation) {
         let learner = learner_color(seed);
-        let (game, coach, obs) = Self::start(&config, seed, opponent, learner);
-        let env = CoachEnv { config, learner, game, coach, obs };
+        let game = Self::start(&config, seed, opponent, learner);
+        let mut env = CoachEnv { config, learner, game, obs: [0.0; OBS_DIM] };
+        env.obs = env.next_observation().unwrap_or([0.0; OBS_DIM]);
         let first = env.obs;
         (env, first)
     }
 
-    fn start(
-        config: &EnvConfig,
-        seed: u64,
-        opponent: &TeamSpec,
-        learner: TeamColor,
-    ) -> (Match, Coach<FixedPolicy>, Observation) {
+    fn start(config: &EnvConfig, seed: u64, opponent: &TeamSpec, learner: TeamColor) -> Match {
         let match_config = MatchConfig {
             seed,
             referee: RefereeConfig { half_secs: config.half_secs, ..RefereeConfig::default() },
             vision_position_sd: config.vision_position_sd,
             ..MatchConfig::default()
         };
-        let learner_team = Box::new(FixedFormation::new(Formation::BALANCED));
-        let (yellow, blue) = match learner {
-            TeamColor::Yellow => (learner_team as Box<dyn crate::team::TeamController>, opponent.build()),
-            TeamColor::Blue => (opponent.build(), learner_team as Box<dyn crate::team::TeamController>),
-        };
-        let game = Match::new(match_config, yellow, blue);
         let coach_config = CoachConfig { decision_interval: config.decision_frames, ..CoachConfig::default() };
-        let mut coach = Coach::new(FixedPolicy(Formation::BALANCED), TeamSkills::default(), coach_config);
-        let world = game.world(learner).unwrap_or_default();
-        let obs = coach.observe(&world, &game.info(learner)).unwrap_or([0.0; coach_core::observation::OBS_DIM]);
-        (game, coach, obs)
+        let learner_team = Team::learner(coach_config);
+        let (yellow, blue) = match learner {
+            TeamColor::Yellow => (learner_team, opponent.build()),
+            TeamColor::Blue => (opponent.build(), learner_team),
+        };
+        Match::new(match_config, yellow, blue)
     }
 
     /// Starts a new episode against `opponent`; the learner plays yellow for even seeds, blue
     /// for odd ones.
     pub fn reset(&mut self, seed: u64, opponent: &TeamSpec) -> Observation {
         self.learner = learner_color(seed);
-        let (game, coach, obs) = Self::start(&self.config, seed, opponent, self.learner);
-        self.game = game;
-        self.coach = coach;
-        self.obs = obs;
-        obs
+        self.game = Self::start(&self.config, seed, opponent, self.learner);
+        self.obs = self.next_observation().unwrap_or([0.0; OBS_DIM]);
+        self.obs
+    }
+
+    /// What the learner's next decision will be given, if the next frame brings one and vision
+    /// shows the learner its world.
+    fn next_observation(&self) -> Option<Observation> {
+        let me = self.learner;
+        let world = self.game.world(me)?;
+        self.game.team(me).coach().preview(&world, &self.game.info(me))
     }
 
     /// The current observation.
@@ -157,9 +162,17 @@ impl CoachEnv {
         &self.game
     }
 
+    /// The learner's coach loop.
+    pub fn learner_coach(&self) -> &Coach<crate::team::TeamPolicy> {
+        self.game.team(self.learner).coach()
+    }
+
     /// Rearranges the field by hand (scripted situations in tests).
     pub fn arrange(&mut self, place: impl FnOnce(&mut crate::sim::physics::Physics)) {
         self.game.arrange(place);
+        if let Some(obs) = self.next_observation() {
+            self.obs = obs;
+        }
     }
 
     /// The learner's colour this episode.
@@ -174,18 +187,14 @@ impl CoachEnv {
         }
     }
 
-    /// Plays one decision interval with `formation` imposed on the learner.
+    /// Plays one decision interval with `formation` handed to the learner: from its next
+    /// decision to the frame before the one after.
     pub fn step(&mut self, formation: Formation) -> Step {
         let me = self.learner;
-        self.game.team_mut(me).set_formation(formation);
-        self.coach.set_formation(formation);
+        self.game.team_mut(me).impose(formation);
         let mut info = StepInfo::default();
         let dt = self.game.referee().config().frame_dt;
-        let mut obs = None;
-        for frame in 0..self.config.decision_frames.max(1) {
-            if self.over() {
-                break;
-            }
+        while !self.over() {
             let referee = self.game.referee();
             let before =
                 (referee.goals(me), referee.goals(me.other()), referee.penalties(me), referee.attack_faults(me));
@@ -198,25 +207,27 @@ impl CoachEnv {
                 penalties_committed: (referee.penalties(me) - before.2) as u8,
                 attack_faults: (referee.attack_faults(me) - before.3) as u8,
             };
-            let world = self.game.world(me).unwrap_or_default();
+            let world = self.game.world(me);
             // A restart teleports the ball: that is no progress of the learner's.
-            let (from, to) = match (restart, ball_before) {
-                (None, Some(b)) => (b, world.ball.pos),
-                _ => (world.ball.pos, world.ball.pos),
+            let (from, to) = match (restart, ball_before, world) {
+                (None, Some(b), Some(w)) => (b, w.ball.pos),
+                _ => (Default::default(), Default::default()),
             };
             let terms = reward::frame_reward(&self.config.reward, from, to, dt, events);
             info.terms.add(&terms);
             info.goals_for += u16::from(events.goals_scored);
             info.goals_against += u16::from(events.goals_conceded);
             info.penalties += u16::from(events.penalties_committed);
-            info.frames = frame + 1;
-            obs = self.coach.observe(&world, &self.game.info(me)).or(obs);
+            info.frames += 1;
+            if self.game.team(me).coach().decision_due() {
+                break;
+            }
         }
-        let done = self.over();
-        if let Some(o) = obs {
-            self.obs = o;
+        let truncated = self.over();
+        if let Some(obs) = self.next_observation() {
+            self.obs = obs;
         }
-        Step { obs: self.obs, reward: info.terms.total(), done, info }
+        Step { obs: self.obs, reward: info.terms.total(), truncated, info }
     }
 }
 
@@ -253,7 +264,38 @@ mod tests {
     use coach_core::observation::OBS_DIM;
 
     fn short() -> EnvConfig {
-        EnvConfig { half_secs: 20.0, ..EnvConfig::default() }
+        EnvConfig { half_secs: 20.0, episode: EpisodeLength::Half, ..EnvConfig::default() }
+    }
+
+    #[test]
+    fn a_whole_match_changes_sides_and_starts_the_learner_over_at_half_time() {
+        let config = EnvConfig { half_secs: 10.0, ..EnvConfig::default() };
+        assert_eq!(config.episode, EpisodeLength::Match, "whole matches by default");
+        let (mut env, _) = CoachEnv::new(config, 6, &TeamSpec::BallCoach);
+        let side = env.game().referee().side(env.learner());
+        let mut steps = Vec::new();
+        loop {
+            let expected = *env.observation();
+            let s = env.step(Formation::OFFENSIVE);
+            let crate::team::TeamPolicy::Imposed(p) = env.learner_coach().policy() else { unreachable!() };
+            assert_eq!(p.last_observation, Some(expected), "a step's observation is what its decision saw");
+            steps.push((s.info.frames, env.game().referee().half()));
+            if s.truncated {
+                break;
+            }
+            assert!(steps.len() < 100, "a 2 × 10 s match must end");
+        }
+        assert!(env.game().finished());
+        assert_ne!(env.game().referee().side(env.learner()), side, "sides changed at half time");
+        assert_eq!(env.learner_coach().stats().decisions, steps.len() as u64, "one decision a step");
+        let half_time = steps.iter().position(|(_, half)| *half >= 2).expect("a second half");
+        for (i, (frames, _)) in steps.iter().enumerate() {
+            assert!(*frames >= 1 && *frames <= 60, "{steps:?}");
+            if i != half_time && i + 1 != steps.len() {
+                assert_eq!(*frames, 60, "only the step cut by half time and the last may be short: {steps:?}");
+            }
+        }
+        assert!(steps.iter().map(|(f, _)| f).sum::<u32>() >= 1200, "both halves of play: {steps:?}");
     }
 
     #[test]
@@ -269,7 +311,7 @@ mod tests {
             frames += s.info.frames;
             assert!(s.reward.is_finite());
             assert!((s.reward - s.info.terms.total()).abs() < 1e-4);
-            if s.done {
+            if s.truncated {
                 break;
             }
             assert_eq!(s.info.frames, 60);

@@ -33,7 +33,7 @@ use self::live::LiveTimeline;
 use self::server::{Source, ViewServer};
 pub use self::timeline::Timeline;
 use crate::sim::game::{Match, MatchConfig, MatchResult};
-use crate::team::TeamController;
+use crate::team::Team;
 
 /// The port the viewer listens on unless told otherwise.
 pub const DEFAULT_PORT: u16 = 8091;
@@ -178,12 +178,7 @@ pub struct LiveMatch {
 
 /// Runs `coach play --view`: serves the viewer, plays one match at `args.view_speed` times real
 /// time into it, and returns when full time is called (the server goes on serving).
-pub fn play_live(
-    config: MatchConfig,
-    yellow: Box<dyn TeamController>,
-    blue: Box<dyn TeamController>,
-    args: &LiveArgs,
-) -> Result<LiveMatch> {
+pub fn play_live(config: MatchConfig, yellow: Team, blue: Team, args: &LiveArgs) -> Result<LiveMatch> {
     let mut m = Match::new(config, yellow, blue);
     let live = Arc::new(LiveTimeline::new(Timeline::for_match(&mut m)));
     let server = ViewServer::start(args.port, Source::Live(Arc::clone(&live)))?;

@@ -325,8 +325,10 @@ impl Timeline {
 
     /// An empty timeline with the teams and clock of `m`.
     pub fn for_match(m: &mut Match) -> Timeline {
-        let teams =
-            TeamNames { yellow: m.team_mut(TeamColor::Yellow).name(), blue: m.team_mut(TeamColor::Blue).name() };
+        let teams = TeamNames {
+            yellow: m.team(TeamColor::Yellow).name().to_string(),
+            blue: m.team(TeamColor::Blue).name().to_string(),
+        };
         let config = *m.referee().config();
         Timeline::new(teams, config.frame_dt, config.half_secs)
     }
@@ -438,7 +440,7 @@ mod tests {
         let y0 = last.robot(TeamColor::Yellow, 0).unwrap();
         assert!((y0.x - raw.yellow[0].x).abs() <= 0.0006 && (y0.y - raw.yellow[0].y).abs() <= 0.0006);
         assert_eq!(t.frames[0].events.first().map(|e| e.kind.as_str()), Some("kick_off"));
-        assert_eq!(t.teams.blue, "formation:GDA");
+        assert_eq!(t.teams.blue, "balanced");
     }
 
     #[test]
