@@ -1,21 +1,26 @@
 //! Timing the coach tick and inference on recorded match play.
 //!
-//! [`measure_ticks`] replays a [`Recording`] through a coach, timing each [`Coach::tick`] alone
-//! with [`Instant`] (decision ticks included, as they come) and counting the heap allocations
-//! the calling thread makes over the timed loop. The latencies go into a buffer reserved before
+//! [`measure_ticks`] replays a [`Recording`] through a coach and times, with [`Instant`], what
+//! one vision frame costs on the way to the robots: [`World::from_raw`] on the raw frame, the
+//! coach's tick (decision ticks included, as they come), and the radio frame's encoding. It
+//! counts the heap allocations the calling thread makes over the timed loop. The latencies go into a buffer reserved before
 //! the loop, so the measurement itself allocates nothing. [`measure_inference`] times a policy's
 //! `decide` alone over recorded observations.
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
-use coach_core::coach::Coach;
-use coach_core::observation::Observation;
+use coach_core::coach::{Coach, TickOutput};
+use coach_core::observation::{MatchInfo, Observation};
 use coach_core::policy::Policy;
+use coach_core::wire::{CommandFrame, MAX_FRAME_LEN, WireMessage};
+use coach_core::world::{World, WorldError};
 use serde::Serialize;
 
+use crate::team::Team;
+
 use super::alloc;
-use super::record::{Recording, replay};
+use super::record::Recording;
 
 /// Frames replayed untimed before the timed loop, at most.
 pub const TICK_WARMUP_FRAMES: usize = 5_000;
@@ -54,14 +59,54 @@ fn micros(d: Duration) -> f64 {
     d.as_secs_f64() * 1e6
 }
 
-/// Replays `recording` through `coach` and times every tick.
+/// A coach loop the benchmark can drive: coach-core's [`Coach`] over any policy, or the
+/// [`Team`] `coach run` deploys.
+pub trait Ticker {
+    /// One frame.
+    fn tick(&mut self, now_us: u64, world: Result<&World, WorldError>, info: &MatchInfo) -> TickOutput;
+    /// Starts over.
+    fn reset(&mut self);
+}
+
+impl<P: Policy> Ticker for Coach<P> {
+    fn tick(&mut self, now_us: u64, world: Result<&World, WorldError>, info: &MatchInfo) -> TickOutput {
+        Coach::tick(self, now_us, world, info)
+    }
+
+    fn reset(&mut self) {
+        Coach::reset(self);
+    }
+}
+
+impl Ticker for Team {
+    fn tick(&mut self, now_us: u64, world: Result<&World, WorldError>, info: &MatchInfo) -> TickOutput {
+        Team::tick(self, now_us, world, info)
+    }
+
+    fn reset(&mut self) {
+        Team::reset(self);
+    }
+}
+
+/// One frame on the deployed path: validate the raw frame, tick, encode the radio frame.
+fn deployed_tick<T: Ticker>(coach: &mut T, frame: &super::record::RecordedFrame, now_us: u64, seq: u16) -> bool {
+    let world = World::from_raw(black_box(&frame.raw), frame.color, frame.side);
+    let out = coach.tick(now_us, world.as_ref().map_err(|e| *e), &frame.info);
+    let mut radio = [0u8; MAX_FRAME_LEN];
+    let encoded = CommandFrame::from_wheel_speeds(seq, &out.wheels, 0).encode(&mut radio);
+    let _ = black_box((encoded, radio));
+    out.decided
+}
+
+/// Replays `recording` through `coach` and times every frame's [`World::from_raw`], tick and
+/// radio encoding together.
 ///
 /// The first [`TICK_WARMUP_FRAMES`] frames are replayed untimed first (the clock then runs on,
 /// so time never goes back); the coach is reset at every track start, outside the timing.
-pub fn measure_ticks<P: Policy>(coach: &mut Coach<P>, recording: &Recording) -> TickStats {
+pub fn measure_ticks<T: Ticker>(coach: &mut T, recording: &Recording) -> TickStats {
     let frames = recording.frames();
-    for frame in frames.iter().take(TICK_WARMUP_FRAMES) {
-        black_box(replay(coach, frame, 0));
+    for (seq, frame) in (0u16..).zip(frames.iter().take(TICK_WARMUP_FRAMES)) {
+        black_box(deployed_tick(coach, frame, frame.now_us, seq));
     }
     let offset = recording.duration_us();
     let mut latencies: Vec<Duration> = Vec::with_capacity(frames.len());
@@ -69,15 +114,14 @@ pub fn measure_ticks<P: Policy>(coach: &mut Coach<P>, recording: &Recording) -> 
     let mut decisions = 0usize;
     let counted = alloc::installed();
     let before = alloc::thread_allocations();
-    for frame in frames {
+    for (seq, frame) in (0..=u16::MAX).cycle().zip(frames) {
         if frame.first_of_track {
             coach.reset();
         }
-        let world = frame.world();
         let start = Instant::now();
-        let out = coach.tick(frame.now_us + offset, black_box(world), &frame.info);
+        let decided = deployed_tick(coach, frame, frame.now_us + offset, seq);
         let elapsed = start.elapsed();
-        if black_box(out).decided {
+        if decided {
             decisions += 1;
             decision_max = decision_max.max(elapsed);
         }

@@ -2,12 +2,14 @@
 //! recorded match play.
 //!
 //! - `coach bench tick [--model PATH] [--frames N] [--json]` records N frames (default 100 000)
-//!   of simulated matches ([`record()`]) and replays them through coach-core's [`Coach::tick`]
-//!   twice: on the no_std path, `Coach<coach_core::mlp::Mlp>` over the compiled blob, and on the
-//!   tract path, `Coach<TractPolicy>`. It reports each path's per-tick latency (p50, p99, max;
-//!   decision ticks, one every 60 frames, included), heap allocations per tick, and inference
+//!   of simulated matches ([`record()`]) and replays them, each frame as `coach run` handles it
+//!   ([`World::from_raw`](coach_core::world::World::from_raw), the coach loop's tick, the radio
+//!   frame's encoding), twice: on the deployed path, the [`Team`] `coach run` plays (coach-core's
+//!   coach loop over the compiled blob, checked once when loaded), and on the tract path,
+//!   `Coach<TractPolicy>`. It reports each path's per-tick latency (p50, p99, max; decision
+//!   ticks, one every 60 frames, included), heap allocations per tick, and inference
 //!   alone per backend (mean of [`INFER_CALLS`] calls on recorded observations). `--json` prints
-//!   one object: `tick_p50_us`, `tick_p99_us`, `tick_max_us` and `allocs_per_tick` for the no_std
+//!   one object: `tick_p50_us`, `tick_p99_us`, `tick_max_us` and `allocs_per_tick` for the deployed
 //!   path, `tract_infer_us`, `mlp_infer_us`, then the tract path's `tract_tick_p50_us`,
 //!   `tract_tick_p99_us`, `tract_tick_max_us` and `tract_allocs_per_tick`.
 //! - `coach bench infer [--model PATH] [--json]` prints the inference figures only
@@ -39,6 +41,9 @@ use serde::Serialize;
 
 use measure::{TickStats, measure_inference, measure_ticks};
 use model::BenchModel;
+
+use crate::learned::OwnedMlp;
+use crate::team::{Team, TeamPolicy};
 use record::{RecordConfig, Recording, record};
 
 /// Calls timed per backend for the inference figures.
@@ -87,7 +92,7 @@ pub struct InferReport {
 /// Everything `coach bench tick` measures.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TickReport {
-    /// The no_std path, `Coach<Mlp>`.
+    /// The deployed path: `Team` over the compiled blob (coach-core's coach loop and MLP).
     pub mlp: TickStats,
     /// The tract path, `Coach<TractPolicy>`.
     pub tract: TickStats,
@@ -129,9 +134,9 @@ pub fn infer(model: &BenchModel, recording: &Recording) -> Result<InferReport> {
 
 /// Times the tick on both paths over `recording`, then inference alone.
 pub fn tick(model: &BenchModel, recording: &Recording) -> Result<TickReport> {
-    let mut buffer = model.weight_buffer();
-    let mut coach = Coach::new(model.mlp(&mut buffer)?, TeamSkills::default(), CoachConfig::default());
-    let mlp = measure_ticks(&mut coach, recording);
+    let policy = OwnedMlp::from_blob(model.blob())?;
+    let mut team = Team::new(model.description().to_string(), TeamPolicy::Learned(policy));
+    let mlp = measure_ticks(&mut team, recording);
     let mut coach = Coach::new(model.tract()?, TeamSkills::default(), CoachConfig::default());
     let tract = measure_ticks(&mut coach, recording);
     Ok(TickReport { mlp, tract, infer: infer(model, recording)? })
@@ -186,8 +191,8 @@ pub fn run_tick(args: &TickArgs) -> Result<()> {
     }
     println!("bench tick: model {}", model.description());
     println!("  ticking over {}; {} decision ticks", recording_text(&recording), report.mlp.decisions);
-    println!("{}", tick_line("no_std path, Coach<Mlp>        ", &report.mlp));
-    println!("{}", tick_line("tract path,  Coach<TractPolicy>", &report.tract));
+    println!("{}", tick_line("deployed path, Team (no_std MLP) ", &report.mlp));
+    println!("{}", tick_line("tract path, Coach<TractPolicy>  ", &report.tract));
     println!("{}", infer_line(&report.infer));
     Ok(())
 }

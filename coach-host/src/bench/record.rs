@@ -2,9 +2,9 @@
 //! benchmarks and tests.
 //!
 //! [`record`] plays matches of balanced (yellow) against heavily-offensive (blue), seeds `seed`,
-//! `seed + 1`, …, and keeps, before every simulator step, what each team's controller is handed:
-//! the vision frame validated into that team's frame ([`World::from_raw`], refusals kept as the
-//! error) and its [`MatchInfo`]. Each match gives two tracks, yellow's view and blue's; a
+//! `seed + 1`, …, and keeps, before every simulator step, what each team's coach is handed: the
+//! raw vision frame with the team's colour and side, the same frame validated into the team's
+//! frame ([`World::from_raw`], refusals kept as the error), and its [`MatchInfo`]. Each match gives two tracks, yellow's view and blue's; a
 //! [`Recording`] holds exactly the number of frames asked for, tracks one after another, each
 //! frame stamped with a 60 Hz clock that runs on across tracks. The same configuration gives the
 //! same recording.
@@ -14,7 +14,7 @@ use coach_core::field::Side;
 use coach_core::formation::Formation;
 use coach_core::observation::{self, FRAME_DIM, MatchInfo, Observation, ObservationStack};
 use coach_core::policy::Policy;
-use coach_core::world::{TeamColor, World, WorldError};
+use coach_core::world::{RawFrame, TeamColor, World, WorldError};
 use rayon::prelude::*;
 
 use crate::sim::game::{Match, MatchConfig};
@@ -46,10 +46,16 @@ impl RecordConfig {
 }
 
 /// One frame as one team's coach sees it.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct RecordedFrame {
     /// The frame's time stamp, microseconds; it never runs backwards within a recording.
     pub now_us: u64,
+    /// The vision frame as it arrived (absolute frame).
+    pub raw: RawFrame,
+    /// Whose view.
+    pub color: TeamColor,
+    /// The side that team defends.
+    pub side: Side,
     /// The validated world in the team's frame, or why vision was refused.
     pub world: Result<World, WorldError>,
     /// Score and clock as the team sees them.
@@ -110,8 +116,8 @@ pub fn record(config: &RecordConfig) -> Recording {
     recording
 }
 
-/// What one team's controller is handed, frame by frame.
-type View = Vec<(Result<World, WorldError>, MatchInfo)>;
+/// What one team's coach is handed, frame by frame.
+type View = Vec<(RawFrame, Side, Result<World, WorldError>, MatchInfo)>;
 
 /// Plays `steps` frames of one match; returns what yellow's and blue's controllers were handed.
 fn play(config: MatchConfig, steps: usize) -> [View; 2] {
@@ -121,7 +127,8 @@ fn play(config: MatchConfig, steps: usize) -> [View; 2] {
     for _ in 0..steps {
         for (color, view) in [TeamColor::Yellow, TeamColor::Blue].into_iter().zip(views.iter_mut()) {
             let side: Side = game.referee().side(color);
-            view.push((World::from_raw(game.raw_frame(), color, side), game.info(color)));
+            let raw = game.raw_frame();
+            view.push((raw.clone(), side, World::from_raw(raw, color, side), game.info(color)));
         }
         if game.finished() {
             break;
@@ -140,9 +147,9 @@ impl Recording {
             return;
         }
         self.tracks.push(TrackInfo { seed, color, start, len });
-        for (i, (world, info)) in view.into_iter().take(len).enumerate() {
+        for (i, (raw, side, world, info)) in view.into_iter().take(len).enumerate() {
             let now_us = (start + i) as u64 * 1_000_000 / 60;
-            self.frames.push(RecordedFrame { now_us, world, info, first_of_track: i == 0 });
+            self.frames.push(RecordedFrame { now_us, raw, color, side, world, info, first_of_track: i == 0 });
         }
     }
 
