@@ -1,6 +1,7 @@
 //! Figures of a coach's training and evaluation, after the Coach-RL paper's: the learning curves
 //! ("accumulated rewards"), the formations played against each opponent ("action distribution")
-//! and penalties against goal difference ("penalties–goals").
+//! and penalties against goal difference ("penalties–goals"), plus what the paper does not
+//! show: the trainer's losses, values, TD targets and reward terms ([`training_diagnostics`]).
 //!
 //! Every figure is written twice, as `STEM.png` and `STEM.svg`, titled, with labelled axes and a
 //! legend wherever there are several series. Each function returns the files it wrote; a figure
@@ -18,9 +19,11 @@ use plotters::prelude::*;
 
 use crate::eval::{MatchOutcome, top_formations};
 
+mod diagnostics;
 mod training_log;
 
-pub use training_log::{EpisodeEntry, MOVING_AVERAGE_WINDOW, moving_average, parse_log, read_log};
+pub use diagnostics::{DIAGNOSTICS_SIZE, has_diagnostics, training_diagnostics};
+pub use training_log::{EpisodeEntry, MOVING_AVERAGE_WINDOW, TermsEntry, moving_average, parse_log, read_log};
 
 /// Size in pixels of the one-panel figures.
 pub const FIGURE_SIZE: (u32, u32) = (800, 500);
@@ -369,6 +372,7 @@ mod tests {
                 goals_for: i % 4,
                 goals_against: 2,
                 penalties: i % 3,
+                ..EpisodeEntry::default()
             })
             .collect()
     }

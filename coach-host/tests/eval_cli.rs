@@ -40,11 +40,19 @@ fn write_log(path: &Path, episodes: u32) {
                 opponent: "balanced".into(),
                 seed: u64::from(episode),
                 episode_return: episode as f32 * 2.0 - 100.0,
+                reward_terms: coach_core::reward::RewardTerms {
+                    potential: episode as f32 * 2.0,
+                    goals: -100.0,
+                    penalties: 0.0,
+                    faults: 0.0,
+                },
                 goals_for: episode % 5,
                 goals_against: 2,
                 penalties: episode % 2,
                 loss: 0.1,
                 actor_loss: None,
+                value_mean: 1.0 + episode as f32 * 0.01,
+                td_target_mean: 1.1 + episode as f32 * 0.01,
                 exploration: 0.5,
                 formation_counts: [2; coach_core::formation::FORMATION_COUNT],
                 total_steps: u64::from(episode) * 300,
@@ -90,6 +98,8 @@ fn eval_out_with_report_and_logs_writes_the_figures_and_the_report() {
         assert_nonempty(&out.join(format!("{name}-formation-DAA.png")));
         assert_nonempty(&out.join(format!("{name}-formation-DAA.svg")));
     }
+    assert_nonempty(&out.join("training-diagnostics-ddqn.png"));
+    assert_nonempty(&out.join("training-diagnostics-ddqn.svg"));
     let eval: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("eval.json")).unwrap()).unwrap();
     assert_eq!(eval["policies"][0]["policy"], "formation:DAA");
@@ -107,6 +117,7 @@ fn eval_out_with_report_and_logs_writes_the_figures_and_the_report() {
         "![Action distribution](action-distribution-formation-DAA.png)",
         "![Penalties and goal difference](penalties-goals-formation-DAA.png)",
         "![Learning curves](learning-curves-formation-DAA.png)",
+        "(training-diagnostics-ddqn.png)",
         "No model card",
     ] {
         assert!(report.contains(needle), "missing {needle:?} in\n{report}");
@@ -246,7 +257,7 @@ fn two_policies_share_one_report_with_both_tables_and_their_figures() {
         assert!(report.contains(needle), "missing {needle:?} in\n{report}");
     }
     let links: Vec<&str> = report.split("](").skip(1).filter_map(|rest| rest.split(')').next()).collect();
-    assert_eq!(links.len(), 2 * 3 * 2 + 2, "three figures a model and the shared curves, PNG and SVG: {links:?}");
+    assert_eq!(links.len(), 2 * 4 * 2 + 2, "four figures a model and the shared curves, PNG and SVG: {links:?}");
     for link in links {
         assert_nonempty(&out.join(link));
     }

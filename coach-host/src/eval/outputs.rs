@@ -1,6 +1,7 @@
 //! What `coach eval --out DIR` writes: `eval.json` with every match of every policy, each
 //! policy's figures under its own name (`action-distribution-NAME`, `penalties-goals-NAME`,
-//! `learning-curves-NAME`, PNG and SVG), all learning curves in one `learning-curves` figure when
+//! `learning-curves-NAME`, and `training-diagnostics-LOG` for each log with update figures, PNG
+//! and SVG), all learning curves in one `learning-curves` figure when
 //! two or more policies brought a log, and with `--report` the one report `results.md`.
 
 use std::path::{Path, PathBuf};
@@ -61,6 +62,14 @@ fn policy_figures(dir: &Path, run: &PolicyRun) -> Result<Vec<FigureFiles>> {
     if !run.logs.is_empty() {
         let logs: Vec<(&str, &[EpisodeEntry])> = run.logs.iter().map(|(n, e)| (n.as_str(), e.as_slice())).collect();
         drawn.push(("Learning curves".to_string(), figures::learning_curves(&logs, &stem("learning-curves"))?));
+        for (log_name, entries) in run.logs.iter().filter(|(_, e)| figures::has_diagnostics(e)) {
+            let stem = dir.join(format!("training-diagnostics-{log_name}"));
+            let files = figures::training_diagnostics(log_name, entries, &stem)?;
+            drawn.push((
+                format!("Training diagnostics of {log_name}: losses, values and TD targets, reward terms"),
+                files,
+            ));
+        }
     }
     Ok(drawn)
 }

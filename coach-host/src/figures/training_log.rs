@@ -11,7 +11,7 @@ use serde::Deserialize;
 pub const MOVING_AVERAGE_WINDOW: usize = 50;
 
 /// One episode of a training log: the fields the figures use.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
 pub struct EpisodeEntry {
     /// Episode number, from 0.
     pub episode: u32,
@@ -25,6 +25,34 @@ pub struct EpisodeEntry {
     pub goals_against: u32,
     /// Penalties called against the learner.
     pub penalties: u32,
+    /// Mean loss of the gradient steps logged with the episode (the critic's for DDPG).
+    #[serde(default)]
+    pub loss: Option<f64>,
+    /// Mean actor loss (DDPG).
+    #[serde(default)]
+    pub actor_loss: Option<f64>,
+    /// Mean value of the sampled actions (logs written since whole-match training).
+    #[serde(default)]
+    pub value_mean: Option<f64>,
+    /// Mean TD target (idem).
+    #[serde(default)]
+    pub td_target_mean: Option<f64>,
+    /// The episode's return term by term (idem).
+    #[serde(default)]
+    pub reward_terms: Option<TermsEntry>,
+}
+
+/// An episode's return term by term.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq)]
+pub struct TermsEntry {
+    /// The ball-potential term.
+    pub potential: f64,
+    /// Goals scored and conceded.
+    pub goals: f64,
+    /// Penalties committed.
+    pub penalties: f64,
+    /// Attack faults committed.
+    pub faults: f64,
 }
 
 impl EpisodeEntry {
@@ -89,11 +117,19 @@ mod tests {
             opponent: "balanced".into(),
             seed: 7,
             episode_return: 100.0 * (goals_for as f32 - goals_against as f32) - 3.5,
+            reward_terms: coach_core::reward::RewardTerms {
+                potential: -3.5,
+                goals: 100.0 * (goals_for as f32 - goals_against as f32),
+                penalties: 0.0,
+                faults: 0.0,
+            },
             goals_for,
             goals_against,
             penalties: episode % 3,
             loss: 0.25,
             actor_loss: Some(0.5),
+            value_mean: 2.0,
+            td_target_mean: 2.5,
             exploration: 0.9,
             formation_counts: [1; coach_core::formation::FORMATION_COUNT],
             total_steps: 600,
@@ -115,6 +151,13 @@ mod tests {
         assert_eq!(entries[0].goal_difference(), -2);
         assert_eq!(entries[0].episode_return, -203.5);
         assert_eq!(entries[0].opponent, "balanced");
+        assert_eq!((entries[0].loss, entries[0].actor_loss), (Some(0.25), Some(0.5)));
+        assert_eq!((entries[0].value_mean, entries[0].td_target_mean), (Some(2.0), Some(2.5)));
+        assert_eq!(entries[0].reward_terms.map(|t| t.goals), Some(-200.0));
+        let old =
+            r#"{"episode":3,"opponent":"balanced","episode_return":1.5,"goals_for":1,"goals_against":0,"penalties":0}"#;
+        let entry = &parse_log(old, "old.train.jsonl").unwrap()[0];
+        assert_eq!((entry.loss, entry.value_mean, entry.reward_terms), (None, None, None), "older logs still read");
     }
 
     #[test]

@@ -16,6 +16,7 @@ use candle_core::{Device, Tensor};
 use candle_nn::{AdamW, Optimizer, ParamsAdamW};
 use coach_core::formation::{FORMATION_COUNT, Formation};
 use coach_core::observation::OBS_DIM;
+use coach_core::reward::RewardTerms;
 use indicatif::ProgressBar;
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, StandardNormal};
@@ -237,8 +238,10 @@ pub fn train(
         let mut returns = vec![0.0f32; n];
         let mut counts = vec![[0u32; FORMATION_COUNT]; n];
         let mut goals = vec![(0u32, 0u32, 0u32); n];
+        let mut terms = vec![RewardTerms::default(); n];
         let mut done = vec![false; n];
         let (mut critic_losses, mut actor_losses) = (Vec::new(), Vec::new());
+        let (mut values, mut targets) = (Vec::new(), Vec::new());
         while !done.iter().all(|d| *d) {
             let mut actions = Vec::with_capacity(n);
             for (o, noise) in obs.iter().zip(noise.iter_mut()) {
@@ -253,8 +256,10 @@ pub fn train(
                 if done[i] {
                     continue;
                 }
+                // A match has no terminal state: its end is a time limit, so always bootstrap.
                 replay.push(&obs[i], &actions[i], s.reward, &s.obs, false);
                 returns[i] += s.reward;
+                terms[i].add(&s.info.terms);
                 counts[i][usize::from(formations[i].index())] += 1;
                 goals[i].0 += u32::from(s.info.goals_for);
                 goals[i].1 += u32::from(s.info.goals_against);
@@ -273,6 +278,8 @@ pub fn train(
                 let not_done = batch.dones.affine(-1.0, 1.0)?;
                 let y = (&batch.rewards + (next_q * not_done)?.affine(f64::from(config.gamma), 0.0)?)?.detach();
                 let q = nets.critic.forward(&Tensor::cat(&[&batch.obs, &batch.actions], 1)?)?.squeeze(1)?;
+                values.push(q.mean_all()?.to_scalar::<f32>()?);
+                targets.push(y.mean_all()?.to_scalar::<f32>()?);
                 let critic_loss = (q - y)?.sqr()?.mean_all()?;
                 critic_opt.backward_step(&critic_loss)?;
                 let policy_actions = nets.actor.forward(&batch.obs)?;
@@ -293,11 +300,14 @@ pub fn train(
                 opponent: specs[i].to_string(),
                 seed: seeds[i],
                 episode_return: returns[i],
+                reward_terms: terms[i],
                 goals_for: goals[i].0,
                 goals_against: goals[i].1,
                 penalties: goals[i].2,
                 loss: mean(&critic_losses),
                 actor_loss: Some(mean(&actor_losses)),
+                value_mean: mean(&values),
+                td_target_mean: mean(&targets),
                 exploration: sigma,
                 formation_counts: counts[i],
                 total_steps,

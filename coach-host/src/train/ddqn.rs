@@ -16,6 +16,7 @@ use candle_core::{DType, Device, Tensor};
 use candle_nn::{AdamW, Optimizer, ParamsAdamW};
 use coach_core::formation::{FORMATION_COUNT, Formation};
 use coach_core::observation::OBS_DIM;
+use coach_core::reward::RewardTerms;
 use indicatif::ProgressBar;
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -229,6 +230,7 @@ pub fn train(
         let mut returns = vec![0.0f32; n];
         let mut counts = vec![[0u32; FORMATION_COUNT]; n];
         let mut goals = vec![(0u32, 0u32, 0u32); n];
+        let mut terms = vec![RewardTerms::default(); n];
         let mut done = vec![false; n];
         while !done.iter().all(|d| *d) {
             let eps = epsilon(config, total_steps);
@@ -250,8 +252,10 @@ pub fn train(
                 if done[i] {
                     continue;
                 }
+                // A match has no terminal state: its end is a time limit, so always bootstrap.
                 replay.push(&obs[i], &[f32::from(actions[i])], s.reward, &s.obs, false);
                 returns[i] += s.reward;
+                terms[i].add(&s.info.terms);
                 counts[i][usize::from(actions[i])] += 1;
                 goals[i].0 += u32::from(s.info.goals_for);
                 goals[i].1 += u32::from(s.info.goals_against);
@@ -261,7 +265,7 @@ pub fn train(
                 total_steps += 1;
             }
         }
-        let mut losses = Vec::new();
+        let (mut losses, mut values, mut targets) = (Vec::new(), Vec::new(), Vec::new());
         if replay.len() >= config.learning_starts {
             for _ in 0..config.gradient_steps_per_episode as usize * n {
                 let batch = replay.sample(config.batch_size, &mut rng)?;
@@ -278,21 +282,27 @@ pub fn train(
                 let loss = huber(&q_taken, &y, config.huber_delta)?;
                 optimizer.backward_step(&loss)?;
                 losses.push(loss.to_scalar::<f32>()?);
+                values.push(q_taken.mean_all()?.to_scalar::<f32>()?);
+                targets.push(y.mean_all()?.to_scalar::<f32>()?);
                 gradient_steps += 1;
             }
         }
-        let mean_loss = if losses.is_empty() { 0.0 } else { losses.iter().sum::<f32>() / losses.len() as f32 };
+        let mean = |v: &[f32]| if v.is_empty() { 0.0 } else { v.iter().sum::<f32>() / v.len() as f32 };
+        let mean_loss = mean(&losses);
         for i in 0..n {
             let entry = EpisodeLog {
                 episode: episode + i as u32,
                 opponent: specs[i].to_string(),
                 seed: seeds[i],
                 episode_return: returns[i],
+                reward_terms: terms[i],
                 goals_for: goals[i].0,
                 goals_against: goals[i].1,
                 penalties: goals[i].2,
                 loss: mean_loss,
                 actor_loss: None,
+                value_mean: mean(&values),
+                td_target_mean: mean(&targets),
                 exploration: epsilon(config, total_steps),
                 formation_counts: counts[i],
                 total_steps,

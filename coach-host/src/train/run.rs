@@ -9,6 +9,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::{Context, Result, bail};
 use coach_core::formation::FORMATION_COUNT;
+use coach_core::reward::RewardTerms;
 use rand::Rng;
 use rand_pcg::Pcg64Mcg;
 use serde::Serialize;
@@ -26,6 +27,8 @@ pub struct EpisodeLog {
     pub seed: u64,
     /// Sum of the rewards.
     pub episode_return: f32,
+    /// The episode's rewards summed term by term (their total is `episode_return`).
+    pub reward_terms: RewardTerms,
     /// Goals the learner scored.
     pub goals_for: u32,
     /// Goals the learner conceded.
@@ -37,6 +40,11 @@ pub struct EpisodeLog {
     /// Mean actor loss since the last log line (DDPG only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub actor_loss: Option<f32>,
+    /// Mean value the learner gave the sampled transitions' actions over those gradient steps:
+    /// Q(s, a) of the online Q-network (DDQN), or of the critic (DDPG).
+    pub value_mean: f32,
+    /// Mean TD target `r + γ·V(s')` over those gradient steps.
+    pub td_target_mean: f32,
     /// Exploration: ε for DDQN, the noise scale σ for DDPG.
     pub exploration: f32,
     /// Decisions taken in the episode, by formation index (0 = AAA … 26 = GGG).
