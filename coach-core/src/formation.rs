@@ -198,6 +198,8 @@ impl fmt::Display for ParseFormationError {
     }
 }
 
+impl core::error::Error for ParseFormationError {}
+
 impl FromStr for Formation {
     type Err = ParseFormationError;
 

@@ -47,3 +47,27 @@ pub mod skills;
 pub mod stack;
 pub mod wire;
 pub mod world;
+
+#[cfg(test)]
+mod error_types {
+    //! Every coach-core error is a `core::error::Error`, so a std program can box it, chain it as
+    //! a source, or hand it to `anyhow` and `thiserror` types as is.
+
+    use core::error::Error;
+
+    fn described(e: &(dyn Error + Send + Sync + 'static)) -> bool {
+        let mut text = heapless::String::<96>::new();
+        core::fmt::write(&mut text, format_args!("{e}")).is_ok() && !text.is_empty() && e.source().is_none()
+    }
+
+    #[test]
+    fn every_error_enum_implements_the_error_trait() {
+        assert!(described(&crate::formation::ParseFormationError::BadLetter('X')));
+        assert!(described(&crate::world::WorldError::BallMissing));
+        assert!(described(&crate::wire::DecodeError::NonCanonical));
+        assert!(described(&crate::wire::EncodeError::BufferTooSmall));
+        assert!(described(&crate::mlp::BlobError::BufferTooSmall { needed: 3 }));
+        assert!(described(&crate::mlp::MlpError::Inconsistent));
+        assert!(described(&crate::policy::PolicyError::NotFinite));
+    }
+}

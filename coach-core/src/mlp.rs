@@ -656,6 +656,8 @@ impl fmt::Display for BlobError {
     }
 }
 
+impl core::error::Error for BlobError {}
+
 /// Why [`Mlp::forward`] did not run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[non_exhaustive]
@@ -691,6 +693,8 @@ impl fmt::Display for MlpError {
         }
     }
 }
+
+impl core::error::Error for MlpError {}
 
 #[cfg(test)]
 mod tests {

@@ -213,6 +213,8 @@ impl fmt::Display for PolicyError {
     }
 }
 
+impl core::error::Error for PolicyError {}
+
 #[cfg(test)]
 mod tests {
     use super::*;

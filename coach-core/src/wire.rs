@@ -99,6 +99,9 @@ pub enum DecodeError {
     TrailingBytes,
     /// Longer than any frame this protocol produces.
     Oversize,
+    /// A valid frame, but not written the one way this protocol writes it (e.g. a varint padded
+    /// with a needless continuation byte): every frame has exactly one encoding.
+    NonCanonical,
 }
 
 impl core::fmt::Display for DecodeError {
@@ -112,9 +115,12 @@ impl core::fmt::Display for DecodeError {
             DecodeError::Malformed => "malformed message fields",
             DecodeError::TrailingBytes => "trailing bytes after message",
             DecodeError::Oversize => "frame longer than the protocol allows",
+            DecodeError::NonCanonical => "frame not in its one canonical encoding",
         })
     }
 }
+
+impl core::error::Error for DecodeError {}
 
 /// Why a frame could not be encoded.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -128,6 +134,8 @@ impl core::fmt::Display for EncodeError {
         f.write_str("output buffer too small for the frame")
     }
 }
+
+impl core::error::Error for EncodeError {}
 
 /// One robot's wheel speeds in fixed point: centi-rad/s (rad/s × 100).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -270,7 +278,7 @@ fn encode_frame<T: Serialize>(kind: u8, msg: &T, out: &mut [u8]) -> Result<usize
     Ok(len)
 }
 
-fn decode_frame<T: DeserializeOwned>(kind: u8, frame: &[u8]) -> Result<T, DecodeError> {
+fn decode_frame<T: DeserializeOwned + Serialize>(kind: u8, frame: &[u8]) -> Result<T, DecodeError> {
     if frame.is_empty() {
         return Err(DecodeError::Empty);
     }
@@ -296,10 +304,18 @@ fn decode_frame<T: DeserializeOwned>(kind: u8, frame: &[u8]) -> Result<T, Decode
     if got_kind != kind {
         return Err(DecodeError::WrongKind);
     }
-    match postcard::take_from_bytes::<T>(body) {
-        Ok((msg, [])) => Ok(msg),
-        Ok(_) => Err(DecodeError::TrailingBytes),
-        Err(_) => Err(DecodeError::Malformed),
+    let msg = match postcard::take_from_bytes::<T>(body) {
+        Ok((msg, [])) => msg,
+        Ok(_) => return Err(DecodeError::TrailingBytes),
+        Err(_) => return Err(DecodeError::Malformed),
+    };
+    // Postcard reads a varint with needless continuation bytes (`82 82 00` for 258) as the
+    // canonical one: re-encoding and comparing leaves each frame exactly one encoding.
+    let mut canonical = [0; MAX_FRAME_LEN];
+    let len = encode_frame(kind, &msg, &mut canonical).map_err(|_| DecodeError::NonCanonical)?;
+    match canonical.get(..len.saturating_sub(1)) {
+        Some(bytes) if bytes == frame => Ok(msg),
+        _ => Err(DecodeError::NonCanonical),
     }
 }
 
@@ -583,5 +599,52 @@ mod tests {
                 prop_assert!(got.any(|g| g == cmd), "frame {:?} lost", cmd);
             }
         }
+    }
+}
+
+/// Regression (hardening issue, defect 5): postcard decodes a varint with needless continuation
+/// bytes to the same value, so `seq` 258 written `82 82 00` instead of `82 02` decoded to the
+/// same command frame (the CRC being computed over the padded bytes). A frame must have exactly
+/// one encoding: the decoder re-encodes what it read and refuses any other bytes.
+#[cfg(test)]
+mod non_canonical_varints {
+    use super::*;
+
+    /// `raw` (kind byte and fields) with its CRC, COBS-stuffed, without the delimiter.
+    fn frame_of(raw: &[u8]) -> heapless::Vec<u8, MAX_FRAME_LEN> {
+        let mut with_crc: heapless::Vec<u8, MAX_FRAME_LEN> = heapless::Vec::from_slice(raw).unwrap();
+        with_crc.extend_from_slice(&CRC16.checksum(raw).to_le_bytes()).unwrap();
+        let mut stuffed = [0; MAX_FRAME_LEN];
+        let n = cobs::try_encode(&with_crc, &mut stuffed).unwrap();
+        heapless::Vec::from_slice(&stuffed[..n]).unwrap()
+    }
+
+    #[test]
+    fn a_padded_varint_is_refused_and_the_canonical_one_accepted() {
+        let frame = CommandFrame::from_wheel_speeds(258, &[crate::robot::WheelSpeeds::STOP; 3], 0);
+        let mut raw = [0; MAX_FRAME_LEN];
+        let used = postcard::to_slice(&(KIND_COMMAND, &frame), &mut raw).unwrap().len();
+        let canonical = &raw[..used];
+        assert_eq!(&canonical[1..3], &[0x82, 0x02], "258 is 82 02");
+        assert_eq!(decode_command(&frame_of(canonical)), Ok(frame));
+        let mut padded: heapless::Vec<u8, MAX_FRAME_LEN> = heapless::Vec::new();
+        padded.extend_from_slice(&[KIND_COMMAND, 0x82, 0x82, 0x00]).unwrap();
+        padded.extend_from_slice(&canonical[3..]).unwrap();
+        let padded_frame = frame_of(&padded);
+        assert!(postcard::from_bytes::<CommandFrame>(&padded[1..]).is_ok(), "postcard alone accepts it");
+        assert_eq!(decode_command(&padded_frame), Err(DecodeError::NonCanonical));
+    }
+
+    #[test]
+    fn a_padded_zigzag_wheel_speed_is_refused_too() {
+        let frame = CommandFrame::from_wheel_speeds(1, &[crate::robot::WheelSpeeds::STOP; 3], 0);
+        let mut raw = [0; MAX_FRAME_LEN];
+        let used = postcard::to_slice(&(KIND_COMMAND, &frame), &mut raw).unwrap().len();
+        // Byte 2 is the first wheel speed, 0 (one byte); write it 80 00 instead.
+        let mut padded: heapless::Vec<u8, MAX_FRAME_LEN> = heapless::Vec::new();
+        padded.extend_from_slice(&raw[..2]).unwrap();
+        padded.extend_from_slice(&[0x80, 0x00]).unwrap();
+        padded.extend_from_slice(&raw[3..used]).unwrap();
+        assert_eq!(decode_command(&frame_of(&padded)), Err(DecodeError::NonCanonical));
     }
 }

@@ -193,6 +193,8 @@ impl fmt::Display for WorldError {
     }
 }
 
+impl core::error::Error for WorldError {}
+
 fn check_position(x: f32, y: f32, what: Object) -> Result<Vec2, WorldError> {
     if !(x.is_finite() && y.is_finite()) {
         return Err(WorldError::NotFinite(what));

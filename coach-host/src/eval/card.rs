@@ -98,7 +98,8 @@ pub fn training_facts(card: &Value) -> Vec<(&'static str, String)> {
         ("seed", text(&t["seed"])),
         ("training opponents", text(&t["config"]["opponents"])),
         ("half length in training, s", text(&t["config"]["env"]["half_secs"])),
-        ("git commit", text(&t["git_commit"])),
+        ("git commit (of the checkout the run started in)", text(&t["git_commit"])),
+        ("uncommitted changes in that checkout", text(&t["git_dirty"])),
         ("log", text(&t["log"])),
         ("command", format!("`{}`", text(&t["command"]))),
     ]
@@ -165,6 +166,7 @@ mod tests {
         assert_eq!(get("wall time"), "1460 s (24.3 min)");
         assert_eq!(get("decisions/s"), "164.4");
         assert_eq!(get("command"), "`coach train ddpg`");
-        assert_eq!(get("git commit"), "—");
+        assert_eq!(get("git commit (of the checkout the run started in)"), "—");
+        assert_eq!(get("uncommitted changes in that checkout"), "—");
     }
 }

@@ -8,8 +8,9 @@
 #[non_exhaustive]
 #[derive(Debug, thiserror::Error)]
 pub enum RecordingError {
-    /// Reading or writing the file failed.
-    #[error("{0}")]
+    /// Reading or writing the file failed (the I/O error is the source, printed once by a
+    /// chain of causes).
+    #[error("reading or writing the recording failed")]
     Io(#[from] std::io::Error),
     /// The file does not start with the recording magic bytes.
     #[error("not a coach recording (the file does not start with \"COACHREC\")")]
@@ -40,4 +41,22 @@ pub enum RecordingError {
         /// Its encoded length.
         len: usize,
     },
+}
+
+/// Regression (hardening issue, defect 10): the I/O variant printed its source as its own
+/// message, so a chain of causes (`{:#}`) said it twice: "Is a directory (os error 21): Is a
+/// directory (os error 21)".
+#[cfg(test)]
+mod cause_printed_once {
+    use super::*;
+
+    #[test]
+    fn an_io_failure_names_its_cause_once() {
+        let dir = std::env::temp_dir();
+        let err = RecordingError::from(std::fs::read(&dir).unwrap_err());
+        let cause = std::fs::read(&dir).unwrap_err().to_string();
+        let text = format!("{:#}", anyhow::Error::from(err));
+        assert_eq!(text.matches(&cause).count(), 1, "{text}");
+        assert!(text.starts_with("reading or writing the recording failed: "), "{text}");
+    }
 }

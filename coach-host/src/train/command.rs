@@ -17,7 +17,7 @@ use serde_json::json;
 
 use super::ddpg::{self, DdpgConfig};
 use super::ddqn::{self, DdqnConfig, TrainSummary};
-use super::run::{RunPaths, git_commit, stop_flag, write_json_atomically};
+use super::run::{GitState, RunPaths, git_state, stop_flag, write_json_atomically};
 use crate::model::onnx;
 use crate::model::spec::{Mapping, MlpSpec};
 
@@ -99,7 +99,8 @@ fn mapping_description(mapping: Mapping) -> serde_json::Value {
 /// Writes the model card for `spec`, trained as `run` says.
 fn write_card<C: Serialize>(run: &Run<'_, C>, summary: &TrainSummary, spec: &MlpSpec) -> Result<()> {
     let Run { paths, algorithm, config, seed, decision_frames, .. } = *run;
-    let commit = run.commit.as_deref();
+    let commit = run.commit.as_ref().map(|g| g.commit.as_str());
+    let dirty = run.commit.as_ref().map(|g| g.dirty);
     let card = json!({
         "name": paths.model.file_stem().map(|s| s.to_string_lossy().to_string()),
         "algorithm": algorithm,
@@ -120,6 +121,7 @@ fn write_card<C: Serialize>(run: &Run<'_, C>, summary: &TrainSummary, spec: &Mlp
             "config": config,
             "seed": seed,
             "git_commit": commit,
+            "git_dirty": dirty,
             "episodes": summary.episodes,
             "decisions": summary.total_steps,
             "gradient_steps": summary.gradient_steps,
@@ -138,7 +140,7 @@ struct Run<'a, C> {
     algorithm: &'a str,
     config: &'a C,
     seed: u64,
-    commit: Option<String>,
+    commit: Option<GitState>,
     decision_frames: u32,
 }
 
@@ -170,8 +172,9 @@ pub fn run(args: &TrainArgs) -> Result<()> {
     let paths = RunPaths::for_model(&args.out);
     let stop = stop_flag();
     let started = Instant::now();
-    // The commit the trainer was built from, read before training so later commits do not leak in.
-    let commit = git_commit();
+    // The checkout's HEAD and whether it had uncommitted changes, read before training so that
+    // later commits do not leak in. It is the checkout's, not necessarily the binary's.
+    let commit = git_state();
     match args.algorithm {
         Algorithm::Ddqn => {
             let mut config: DdqnConfig = load_config(args.config.as_deref())?;

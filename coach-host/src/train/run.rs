@@ -152,10 +152,25 @@ impl RunPaths {
     }
 }
 
-/// The commit of the working tree, if it is a git checkout.
-pub fn git_commit() -> Option<String> {
-    let out = std::process::Command::new("git").args(["rev-parse", "HEAD"]).output().ok()?;
-    out.status.success().then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+/// The checkout a run was started in: its HEAD commit, and whether tracked files differed from
+/// it (then the commit alone does not reproduce the run).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct GitState {
+    /// `git rev-parse HEAD`.
+    pub commit: String,
+    /// Whether `git status --porcelain --untracked-files=no` listed any change.
+    pub dirty: bool,
+}
+
+/// The state of the git checkout in the current directory, if it is one.
+pub fn git_state() -> Option<GitState> {
+    let git = |args: &[&str]| {
+        let out = std::process::Command::new("git").args(args).output().ok()?;
+        out.status.success().then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+    };
+    let commit = git(&["rev-parse", "HEAD"])?;
+    let dirty = !git(&["status", "--porcelain", "--untracked-files=no"])?.is_empty();
+    Some(GitState { commit, dirty })
 }
 
 /// Writes `value` as pretty JSON to `path`, through a temporary file so a crash never leaves a
@@ -166,4 +181,27 @@ pub fn write_json_atomically(path: &Path, value: &serde_json::Value) -> Result<(
         .with_context(|| format!("writing {}", tmp.display()))?;
     std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Regression (hardening issue): a model card's `git_commit` was the checkout's HEAD with no
+    /// word of uncommitted changes, and the code claimed it was the commit the trainer was built
+    /// from. The state now carries the dirty flag, read the same way `git status` does.
+    #[test]
+    fn the_checkout_state_is_read_with_its_dirty_flag() {
+        let Some(state) = git_state() else {
+            eprintln!("not a git checkout here: nothing to compare");
+            return;
+        };
+        assert_eq!(state.commit.len(), 40, "{state:?}");
+        assert!(state.commit.chars().all(|c| c.is_ascii_hexdigit()), "{state:?}");
+        let porcelain = std::process::Command::new("git")
+            .args(["status", "--porcelain", "--untracked-files=no"])
+            .output()
+            .expect("git runs where git_state did");
+        assert_eq!(state.dirty, !porcelain.stdout.is_empty());
+    }
 }

@@ -123,7 +123,13 @@ pub struct LiveArgs {
 
 fn existing_file(s: &str) -> Result<PathBuf, String> {
     let path = PathBuf::from(s);
-    if path.is_file() { Ok(path) } else { Err(format!("no such file: {s}")) }
+    match std::fs::metadata(&path) {
+        Ok(meta) if meta.is_file() => Ok(path),
+        Ok(meta) if meta.is_dir() => Err(format!("{s} is a directory, not a recording")),
+        Ok(_) => Err(format!("{s} is not a regular file (a recording is one)")),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Err(format!("no such file: {s}")),
+        Err(e) => Err(format!("cannot read {s}: {e}")),
+    }
 }
 
 fn positive_speed(s: &str) -> Result<f64, String> {
@@ -186,4 +192,28 @@ pub fn play_live(config: MatchConfig, yellow: Team, blue: Team, args: &LiveArgs)
     live::play_into(&mut m, &live, args.view_speed);
     eprintln!("coach play: full time; the viewer stays at {} until Ctrl-C", server.url());
     Ok(LiveMatch { result: m.result(), server })
+}
+
+/// Regression (hardening issue, defect 10): `coach view DIR` and `coach view /dev/zero` said
+/// "no such file" about paths that exist; each kind of path now gets its own message.
+#[cfg(test)]
+mod recording_path_messages {
+    use super::existing_file;
+
+    #[test]
+    fn a_directory_a_device_and_a_missing_file_are_told_apart() {
+        let dir = std::env::temp_dir();
+        let dir_text = dir.to_str().unwrap();
+        assert_eq!(existing_file(dir_text).unwrap_err(), format!("{dir_text} is a directory, not a recording"));
+        if std::path::Path::new("/dev/zero").exists() {
+            assert_eq!(existing_file("/dev/zero").unwrap_err(), "/dev/zero is not a regular file (a recording is one)");
+        }
+        let missing = dir.join(format!("coach-no-such-recording-{}", std::process::id()));
+        let missing = missing.to_str().unwrap();
+        assert_eq!(existing_file(missing).unwrap_err(), format!("no such file: {missing}"));
+        let file = dir.join(format!("coach-view-path-{}.rec", std::process::id()));
+        std::fs::write(&file, b"x").unwrap();
+        assert_eq!(existing_file(file.to_str().unwrap()).unwrap(), file);
+        std::fs::remove_file(&file).ok();
+    }
 }
