@@ -8,7 +8,9 @@
 //! Event terms are per event: +100 for a goal scored, −100 for a goal conceded, −35 for each
 //! penalty committed: the paper's values. [`RewardWeights::default`] holds them, plus one term the
 //! paper does not have: −10 for each attack fault (a goal kick given away), after the paper's code,
-//! which charges −10 a frame for it.
+//! which charges −10 a frame for it. A last term, off by default, charges each robot whose role a
+//! decision changes ([`role_change_reward`]): a switch such as AAG → GAA sends the keeper up the
+//! field and another robot back to an empty goal, a cost the goals show only seconds later.
 //!
 //! ```
 //! use coach_core::field::Vec2;
@@ -23,6 +25,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::field::{FIELD_LENGTH, Goal, Vec2, distance_to_goal};
+use crate::formation::Formation;
 
 /// Weights of the reward terms. Defaults are the paper's, plus the attack-fault term of its code.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -41,6 +44,9 @@ pub struct RewardWeights {
     pub penalty_committed: f32,
     /// Reward for each attack fault committed (a goal kick for the opponent; negative).
     pub attack_fault: f32,
+    /// Reward for each robot whose role a decision changes (negative; 0, the paper's, by default).
+    #[serde(default)]
+    pub role_change: f32,
 }
 
 impl Default for RewardWeights {
@@ -53,6 +59,7 @@ impl Default for RewardWeights {
             goal_conceded: -100.0,
             penalty_committed: -35.0,
             attack_fault: -10.0,
+            role_change: 0.0,
         }
     }
 }
@@ -87,12 +94,15 @@ pub struct RewardTerms {
     pub penalties: f32,
     /// Attack faults committed.
     pub faults: f32,
+    /// Robots whose role a decision changed.
+    #[serde(default)]
+    pub role_changes: f32,
 }
 
 impl RewardTerms {
     /// The sum of the terms.
     pub fn total(&self) -> f32 {
-        self.potential + self.goals + self.penalties + self.faults
+        self.potential + self.goals + self.penalties + self.faults + self.role_changes
     }
 
     /// Term-by-term sum (to add up the frames between two decisions).
@@ -101,6 +111,7 @@ impl RewardTerms {
         self.goals += other.goals;
         self.penalties += other.penalties;
         self.faults += other.faults;
+        self.role_changes += other.role_changes;
     }
 }
 
@@ -132,12 +143,35 @@ pub fn frame_reward(weights: &RewardWeights, before: Vec2, after: Vec2, dt: f32,
             + weights.goal_conceded * f32::from(events.goals_conceded),
         penalties: weights.penalty_committed * f32::from(events.penalties_committed),
         faults: weights.attack_fault * f32::from(events.attack_faults),
+        role_changes: 0.0,
     }
+}
+
+/// The reward of a decision that replaces formation `before` by `after`: the role-change weight
+/// for each robot whose role differs.
+pub fn role_change_reward(weights: &RewardWeights, before: Formation, after: Formation) -> RewardTerms {
+    let changed = before.0.iter().zip(after.0.iter()).filter(|(a, b)| a != b).count();
+    RewardTerms { role_changes: weights.role_change * changed as f32, ..RewardTerms::default() }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_role_change_costs_its_weight_for_each_robot_that_changes() {
+        let w = RewardWeights { role_change: -0.01, ..RewardWeights::default() };
+        let swap = role_change_reward(&w, "AAG".parse().unwrap(), "GAA".parse().unwrap());
+        assert!((swap.role_changes + 0.02).abs() < 1e-7 && (swap.total() + 0.02).abs() < 1e-7, "{swap:?}");
+        assert_eq!(role_change_reward(&w, Formation::BALANCED, Formation::BALANCED).total(), 0.0);
+        let all = role_change_reward(&w, "GGG".parse().unwrap(), "AAA".parse().unwrap());
+        assert!((all.role_changes + 0.03).abs() < 1e-7);
+        assert_eq!(
+            role_change_reward(&RewardWeights::default(), "GGG".parse().unwrap(), "AAA".parse().unwrap()).total(),
+            0.0,
+            "off by default"
+        );
+    }
     use proptest::prelude::*;
 
     const DT: f32 = 1.0 / 60.0;

@@ -45,6 +45,7 @@ fn write_log(path: &Path, episodes: u32) {
                     goals: -100.0,
                     penalties: 0.0,
                     faults: 0.0,
+                    role_changes: -0.1,
                 },
                 goals_for: episode % 5,
                 goals_against: 2,

@@ -19,11 +19,12 @@ type Series = (&'static str, fn(&EpisodeEntry) -> Option<f64>);
 
 const LOSSES: [Series; 2] = [("loss (critic's for DDPG)", |e| e.loss), ("actor loss", |e| e.actor_loss)];
 const VALUES: [Series; 2] = [("Q(s, a) of sampled actions", |e| e.value_mean), ("TD target", |e| e.td_target_mean)];
-const TERMS: [Series; 4] = [
+const TERMS: [Series; 5] = [
     ("ball potential", |e| e.reward_terms.map(|t| t.potential)),
     ("goals", |e| e.reward_terms.map(|t| t.goals)),
     ("penalties", |e| e.reward_terms.map(|t| t.penalties)),
     ("attack faults", |e| e.reward_terms.map(|t| t.faults)),
+    ("role changes", |e| e.reward_terms.map(|t| t.role_changes)),
 ];
 
 struct Diagnostics<'a> {
@@ -144,6 +145,7 @@ mod tests {
                 goals: 1.0,
                 penalties: -0.35,
                 faults: 0.0,
+                role_changes: -0.02,
             }),
         }
     }

@@ -53,6 +53,9 @@ pub struct TermsEntry {
     pub penalties: f64,
     /// Attack faults committed.
     pub faults: f64,
+    /// Robots whose role a decision changed (logs since the term exists).
+    #[serde(default)]
+    pub role_changes: f64,
 }
 
 impl EpisodeEntry {
@@ -122,6 +125,7 @@ mod tests {
                 goals: 100.0 * (goals_for as f32 - goals_against as f32),
                 penalties: 0.0,
                 faults: 0.0,
+                role_changes: 0.0,
             },
             goals_for,
             goals_against,

@@ -191,8 +191,11 @@ impl CoachEnv {
     /// decision to the frame before the one after.
     pub fn step(&mut self, formation: Formation) -> Step {
         let me = self.learner;
+        let in_force = self.game.team(me).formation();
         self.game.team_mut(me).impose(formation);
         let mut info = StepInfo::default();
+        // The step's first frame is the learner's decision: it puts `formation` in force.
+        info.terms.add(&reward::role_change_reward(&self.config.reward, in_force, formation));
         let dt = self.game.referee().config().frame_dt;
         while !self.over() {
             let referee = self.game.referee();
@@ -296,6 +299,18 @@ mod tests {
             }
         }
         assert!(steps.iter().map(|(f, _)| f).sum::<u32>() >= 1200, "both halves of play: {steps:?}");
+    }
+
+    #[test]
+    fn a_decision_that_changes_roles_is_charged_when_the_weight_asks() {
+        let reward = RewardWeights { role_change: -0.01, ..RewardWeights::default() };
+        let (mut env, _) = CoachEnv::new(EnvConfig { reward, ..short() }, 2, &TeamSpec::Fixed(Formation::BALANCED));
+        let first = env.step(Formation::HEAVILY_OFFENSIVE);
+        assert!((first.info.terms.role_changes + 0.02).abs() < 1e-6, "GDA → AAA changes two robots: {first:?}");
+        let same = env.step(Formation::HEAVILY_OFFENSIVE);
+        assert_eq!(same.info.terms.role_changes, 0.0);
+        let (mut paper, _) = CoachEnv::new(short(), 2, &TeamSpec::Fixed(Formation::BALANCED));
+        assert_eq!(paper.step(Formation::HEAVILY_OFFENSIVE).info.terms.role_changes, 0.0, "off by default");
     }
 
     #[test]

@@ -4,14 +4,17 @@
 //! The server knows a fixed table of paths and nothing else: it never touches the file system,
 //! so no request can reach a file outside its own. A path that tries to (`..`, its percent
 //! encodings, backslashes, absolute-form targets, NUL bytes) is refused with 400, any other
-//! unknown path with 404, any method but GET and HEAD with 405. Requests are answered on the
-//! server's thread, except the live stream, which gets a thread of its own. Malformed requests
+//! unknown path with 404, any method but GET and HEAD with 405. Requests are answered by a pool
+//! of [`WORKERS`] threads, so a client that asks for the whole timeline and never reads it holds
+//! one worker, never the others; with every worker busy and [`QUEUED`] requests waiting, a new
+//! one is answered 503 at once. The live stream gets a thread of its own. Malformed requests
 //! never panic it: tiny_http answers what it cannot parse with 400 itself, and every response
 //! here is built without `unwrap`.
 
 use std::io::{self, Cursor, Write};
 use std::net::{Ipv4Addr, SocketAddr, SocketAddrV4};
-use std::sync::Arc;
+use std::sync::mpsc::{self, Receiver, SyncSender, TrySendError};
+use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 
 use tiny_http::{Header, Method, Request, Response, Server, StatusCode};
@@ -19,6 +22,11 @@ use tiny_http::{Header, Method, Request, Response, Server, StatusCode};
 use super::ViewError;
 use super::assets;
 use super::live::{self, LiveTimeline};
+
+/// Threads answering requests (the live stream aside).
+pub const WORKERS: usize = 4;
+/// Requests that may wait for a worker before new ones are turned away with 503.
+pub const QUEUED: usize = 32;
 
 /// What a server shows.
 #[derive(Clone)]
@@ -81,7 +89,43 @@ impl Drop for ViewServer {
     }
 }
 
+/// Starts the workers; the returned sender hands them requests, and dropping it stops them.
+type Pool = (SyncSender<(Request, Route)>, Vec<JoinHandle<()>>);
+
+fn start_workers(source: &Source) -> io::Result<Pool> {
+    let (send, receive) = mpsc::sync_channel::<(Request, Route)>(QUEUED);
+    let receive = Arc::new(Mutex::new(receive));
+    let mut workers = Vec::with_capacity(WORKERS);
+    for i in 0..WORKERS {
+        let (receive, source) = (Arc::clone(&receive), source.clone());
+        workers
+            .push(std::thread::Builder::new().name(format!("coach-view-{i}")).spawn(move || work(&receive, &source))?);
+    }
+    Ok((send, workers))
+}
+
+fn work(requests: &Mutex<Receiver<(Request, Route)>>, source: &Source) {
+    loop {
+        // The lock is held only to take one request; a poisoned lock means a worker panicked.
+        let next = match requests.lock() {
+            Ok(receiver) => receiver.recv(),
+            Err(_) => return,
+        };
+        let Ok((request, route)) = next else { return };
+        if let Err(e) = answer(request, route, source) {
+            tracing::debug!("viewer: a client went away: {e}");
+        }
+    }
+}
+
 fn serve(server: &Server, source: &Source) {
+    let (workers, handles) = match start_workers(source) {
+        Ok(pool) => pool,
+        Err(e) => {
+            tracing::warn!("viewer: no threads to answer requests: {e}");
+            return;
+        }
+    };
     for request in server.incoming_requests() {
         let route = route(request.method(), request.url());
         match (route, source) {
@@ -95,13 +139,20 @@ fn serve(server: &Server, source: &Source) {
                     tracing::warn!("viewer: no thread for a live stream: {e}");
                 }
             }
-            (route, source) => {
-                if let Err(e) = answer(request, route, source) {
-                    tracing::debug!("viewer: a client went away: {e}");
+            (route, _) => match workers.try_send((request, route)) {
+                Ok(()) => {}
+                Err(TrySendError::Full((request, _)) | TrySendError::Disconnected((request, _))) => {
+                    let busy = Response::from_data(b"the viewer is busy; try again\n".to_vec()).with_status_code(503);
+                    if let Err(e) = request.respond(busy) {
+                        tracing::debug!("viewer: a client went away: {e}");
+                    }
                 }
-            }
+            },
         }
     }
+    // Idle workers end when the sender goes; one still writing to a client that stopped reading
+    // ends when that client goes, so the server does not wait for it.
+    drop((workers, handles));
 }
 
 /// What a request asks for.
@@ -352,5 +403,38 @@ mod tests {
         assert_eq!(percent_decode("/%2e%2E").as_deref(), Some("/.."));
         assert_eq!(percent_decode("/%2"), None);
         assert_eq!(percent_decode("/%+1"), None);
+    }
+}
+
+/// Regression (hardening issue, defect 1): the server answered every request on its one thread,
+/// so a client that asked for a full match's timeline (23 MB) and never read it made every other
+/// request wait until it went away.
+#[cfg(test)]
+mod slow_client {
+    use super::*;
+    use std::io::Read;
+    use std::net::TcpStream;
+    use std::time::{Duration, Instant};
+
+    fn request(addr: SocketAddr, target: &str) -> TcpStream {
+        let mut s = TcpStream::connect(addr).unwrap();
+        write!(s, "GET {target} HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n").unwrap();
+        s
+    }
+
+    #[test]
+    fn a_client_that_never_reads_does_not_hold_up_the_others() {
+        let timeline = Arc::new(vec![b' '; 64 << 20]);
+        let server = ViewServer::start(0, Source::Replay(timeline)).unwrap();
+        let stuck: Vec<TcpStream> = (0..2).map(|_| request(server.addr(), "/timeline.json")).collect();
+        std::thread::sleep(Duration::from_millis(200));
+        let started = Instant::now();
+        let mut page = request(server.addr(), "/");
+        page.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+        let mut answer = String::new();
+        page.read_to_string(&mut answer).unwrap();
+        assert!(answer.starts_with("HTTP/1.1 200"), "{}", &answer[..answer.len().min(200)]);
+        assert!(started.elapsed() < Duration::from_secs(10), "the page took {:?}", started.elapsed());
+        drop(stuck);
     }
 }
