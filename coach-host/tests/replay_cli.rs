@@ -122,3 +122,26 @@ fn several_recorded_matches_go_to_numbered_files() {
         assert_eq!(out.status.code(), Some(0), "{}", text(&out));
     }
 }
+
+/// Regression (hardening issue, defect 7): one flipped bit ended the frames at the damaged
+/// record and `coach replay` and `coach replay --check` still exited 0 with "trailing bytes
+/// ignored". Now the reader skips the damaged record, says what it lost, and `--check` fails.
+#[test]
+fn a_flipped_bit_costs_one_frame_and_fails_the_check() {
+    let path = record("flipped.rec", "ball-coach");
+    let mut bytes = std::fs::read(&path).unwrap();
+    let at = bytes.len() / 2;
+    bytes[at] ^= 0x08;
+    std::fs::write(&path, &bytes).unwrap();
+    let described = coach(&["replay", path.to_str().unwrap()]);
+    assert_eq!(described.status.code(), Some(0), "{}", text(&described));
+    let t = text(&described);
+    assert!(
+        t.contains("599 frames") && t.contains("1 damaged stretch(es) skipped") && t.contains("1 frames lost"),
+        "{t}"
+    );
+    let checked = check(&path);
+    assert_eq!(checked.status.code(), Some(1), "{}", text(&checked));
+    let t = text(&checked);
+    assert!(t.contains("is damaged after 299 frames") && t.contains("1 damaged stretch(es) skipped"), "{t}");
+}

@@ -119,6 +119,7 @@ fn identical(path: &Path) -> CheckSummary {
     match recording::check_file(path).expect("the recording can be checked") {
         CheckOutcome::Identical(summary) => summary,
         CheckOutcome::Differs(d, _) => panic!("the replay differs: {d}"),
+        CheckOutcome::Damaged(s) => panic!("the recording is damaged: {s:?}"),
     }
 }
 
@@ -254,6 +255,7 @@ fn a_run_recording_cut_anywhere_reads_back_its_whole_records_and_still_checks() 
         let summary = match recording::check(Recording::from_reader(&bytes[..cut]).unwrap()).unwrap() {
             CheckOutcome::Identical(s) => s,
             CheckOutcome::Differs(d, _) => panic!("cut at {cut}: {d}"),
+            CheckOutcome::Damaged(s) => panic!("cut at {cut}: damaged {s:?}"),
         };
         assert!(summary.tail.is_some());
     }

@@ -29,7 +29,7 @@ use coach_core::world::{ROBOTS_PER_TEAM, TeamColor, World};
 
 use super::RecordingError;
 use super::format::{Clock, FrameRecord, ModelFingerprint, TeamRecord};
-use super::reader::{Recording, Tail};
+use super::reader::{Damage, Recording, Tail, TailReason};
 use super::recorder::team_record;
 use crate::run::record::RunEvent;
 use crate::team::{Team, TeamOutput, TeamSpec};
@@ -148,6 +148,29 @@ pub struct CheckSummary {
     pub unchecked_placements: u64,
     /// The torn or corrupt tail ignored, if any.
     pub tail: Option<Tail>,
+    /// Damaged stretches skipped between whole records.
+    pub damage: Damage,
+}
+
+impl CheckSummary {
+    /// Why the recording itself is not whole, if it is not: damaged stretches were skipped, or
+    /// the frames ended before a damaged record (a torn last record, a killed writer, is whole).
+    pub fn damaged(&self) -> Option<String> {
+        let mut why = Vec::new();
+        if self.damage.any() {
+            why.push(format!(
+                "{} damaged stretch(es) skipped ({} bytes, {} frames lost)",
+                self.damage.stretches, self.damage.skipped_bytes, self.damage.frames_lost
+            ));
+        }
+        if let Some(t) = self.tail.filter(|t| t.reason != TailReason::Torn) {
+            why.push(format!(
+                "the frames end at byte {} before a {} ({} bytes ignored)",
+                t.offset, t.reason, t.ignored_bytes
+            ));
+        }
+        (!why.is_empty()).then(|| why.join("; "))
+    }
 }
 
 /// How a check came out.
@@ -157,6 +180,10 @@ pub enum CheckOutcome {
     Identical(CheckSummary),
     /// Something differed; the summary covers the frames before it.
     Differs(Difference, CheckSummary),
+    /// Damaged records were skipped: the frames before them replayed identically (the summary,
+    /// with the damage), and the check stops there, since what the coach saw in the lost frames
+    /// is gone.
+    Damaged(CheckSummary),
 }
 
 struct Replayer {
@@ -294,8 +321,13 @@ pub fn check<R: Read>(mut recording: Recording<R>) -> Result<CheckOutcome, Check
     let live = recording.header().clock == Clock::Wall;
     let mut replayers = rebuild(&recording)?;
     let mut summary = CheckSummary::default();
-    for (index, frame) in (0u64..).zip(&mut recording) {
+    let mut index = 0u64;
+    while let Some(frame) = recording.next() {
         let frame = frame?;
+        if recording.damage().any() {
+            summary.damage = recording.damage();
+            return Ok(CheckOutcome::Damaged(summary));
+        }
         let differs = |color, (what, recorded, replayed): (String, String, String), summary: CheckSummary| {
             let difference = Difference { index, frame: frame.frame, color, what, recorded, replayed };
             Ok(CheckOutcome::Differs(difference, summary))
@@ -338,8 +370,10 @@ pub fn check<R: Read>(mut recording: Recording<R>) -> Result<CheckOutcome, Check
             }
         }
         summary.frames += 1;
+        index += 1;
     }
     summary.tail = recording.tail();
+    summary.damage = recording.damage();
     Ok(CheckOutcome::Identical(summary))
 }
 

@@ -2,7 +2,7 @@
 //!
 //! Exit codes: 0 when the recording replays identically (or, without `--check`, was read);
 //! 1 when a replayed decision, wheel command or radio byte differs (the first difference is
-//! named); 2 when the recording cannot be read or the teams cannot be rebuilt as recorded (a
+//! named), or when `--check` had to skip damaged records (what was lost is said); 2 when the recording cannot be read or the teams cannot be rebuilt as recorded (a
 //! missing or changed model file, another observation or wire version).
 
 use std::io::Write;
@@ -11,7 +11,7 @@ use std::process::ExitCode;
 
 use super::check::{CheckOutcome, CheckSummary, check_file};
 use super::format::Header;
-use super::reader::{Recording, Tail};
+use super::reader::{Damage, Recording, Tail};
 
 /// Arguments of `coach replay`.
 #[derive(Debug, clap::Args)]
@@ -31,6 +31,16 @@ fn describe_tail(tail: Option<Tail>) -> String {
     }
 }
 
+fn describe_damage(damage: Damage) -> String {
+    match damage.first {
+        Some((offset, reason)) if damage.any() => format!(
+            "; {} damaged stretch(es) skipped, the first at byte {offset} ({reason}): {} bytes, {} frames lost",
+            damage.stretches, damage.skipped_bytes, damage.frames_lost
+        ),
+        _ => String::new(),
+    }
+}
+
 fn describe_header(h: &Header) -> String {
     let teams: Vec<String> = h.teams.iter().map(|t| format!("{:?} {}", t.color, t.spec)).collect();
     let seed = h.sim.as_ref().map(|s| format!(", seed {}", s.seed)).unwrap_or_default();
@@ -39,7 +49,7 @@ fn describe_header(h: &Header) -> String {
 
 fn summary_line(path: &Path, s: &CheckSummary) -> String {
     format!(
-        "replay check of {}: identical: {} frames, {} team answers, {} decisions, {} wheel commands, {} radio bytes{}{}",
+        "replay check of {}: identical: {} frames, {} team answers, {} decisions, {} wheel commands, {} radio bytes{}{}{}",
         path.display(),
         s.frames,
         s.answers,
@@ -47,6 +57,7 @@ fn summary_line(path: &Path, s: &CheckSummary) -> String {
         s.wheel_commands,
         s.radio_bytes,
         describe_live(s),
+        describe_damage(s.damage),
         describe_tail(s.tail)
     )
 }
@@ -64,9 +75,15 @@ fn describe_live(s: &CheckSummary) -> String {
 fn describe(path: &Path) -> anyhow::Result<String> {
     let recording = Recording::open(path)?;
     let header = describe_header(recording.header());
-    let (_, frames, tail) = recording.read_all()?;
+    let (_, frames, tail, damage) = recording.read_all_with_damage()?;
     let seconds = frames.last().map_or(0.0, |f| f.time_us as f64 / 1e6);
-    Ok(format!("{}: {header}; {} frames, {seconds:.2} s{}", path.display(), frames.len(), describe_tail(tail)))
+    Ok(format!(
+        "{}: {header}; {} frames, {seconds:.2} s{}{}",
+        path.display(),
+        frames.len(),
+        describe_damage(damage),
+        describe_tail(tail)
+    ))
 }
 
 /// Runs `coach replay`; the exit code follows the outcome (see the module doc).
@@ -87,7 +104,22 @@ pub fn run(args: &ReplayArgs) -> ExitCode {
     match check_file(&args.file) {
         Ok(CheckOutcome::Identical(summary)) => {
             let _ = writeln!(out, "{}", summary_line(&args.file, &summary));
-            ExitCode::SUCCESS
+            match summary.damaged() {
+                Some(why) => {
+                    eprintln!("coach: {} is damaged: {why}", args.file.display());
+                    ExitCode::FAILURE
+                }
+                None => ExitCode::SUCCESS,
+            }
+        }
+        Ok(CheckOutcome::Damaged(summary)) => {
+            let why = summary.damaged().unwrap_or_default();
+            eprintln!(
+                "coach: {} is damaged after {} frames that replayed identically: {why}",
+                args.file.display(),
+                summary.frames
+            );
+            ExitCode::FAILURE
         }
         Ok(CheckOutcome::Differs(difference, summary)) => {
             eprintln!(

@@ -73,6 +73,6 @@ pub use format::{
     Clock, DecisionRecord, FORMAT_VERSION, FrameRecord, Header, InfoRecord, MAGIC, ModelFingerprint,
     RefereeEventRecord, SimSetup, TeamHeader, TeamRecord,
 };
-pub use reader::{Recording, Tail, TailReason};
+pub use reader::{Damage, MAX_RESYNC_BYTES, Recording, Tail, TailReason};
 pub use recorder::{MatchRecorder, RecordedMatch, match_header, match_path, play_recorded, radio_bytes, team_record};
 pub use writer::RecordingWriter;

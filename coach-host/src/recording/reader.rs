@@ -1,10 +1,15 @@
 //! Reading a recording: the header at once, then the frames one by one as an iterator.
 //!
-//! The iterator stops cleanly at the end of the file, or before a torn or corrupt record (a cut
-//! length prefix or payload, a length over [`MAX_RECORD_LEN`], a CRC mismatch, a payload that is
-//! not a frame record); [`Recording::tail`] then says how many bytes were ignored and why. Only
-//! I/O failures are iterator errors. No input bytes make a reader panic, and a reader never
-//! allocates more than [`MAX_RECORD_LEN`] for one record.
+//! A damaged record (a CRC mismatch, a length over [`MAX_RECORD_LEN`], a payload that is not a
+//! frame record) does not end the frames: the reader skips forward byte by byte to the next whole
+//! record and reads on from there, and [`Recording::damage`] counts the damaged stretches, the
+//! bytes skipped and the frames lost (from the frame numbers either side). When no whole record
+//! follows, the frames end before the damage and [`Recording::tail`] says how many bytes were
+//! ignored and why; a file cut inside its last record (the writer was killed) ends the same way
+//! with [`TailReason::Torn`]. A search gives up after [`MAX_RESYNC_BYTES`] without a whole record,
+//! so endless input after a bad record is not read forever. Only I/O failures are iterator errors.
+//! No input bytes make a reader panic, and a reader never holds more than [`MAX_RECORD_LEN`] plus
+//! one read's worth of bytes.
 
 use std::fs::File;
 use std::io::{self, BufReader, Read};
@@ -15,7 +20,10 @@ use serde::de::DeserializeOwned;
 use super::RecordingError;
 use super::format::{FORMAT_VERSION, FrameRecord, Header, MAGIC, MAX_RECORD_LEN, RECORD_CRC, RECORD_PREFIX_LEN};
 
-/// Why the frames ended before the end of the file.
+/// Bytes a reader skips looking for a whole record after a damaged one before it gives up.
+pub const MAX_RESYNC_BYTES: u64 = 4 * MAX_RECORD_LEN as u64;
+
+/// Why the frames ended before the end of the file, or why a stretch was skipped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum TailReason {
     /// The file ends inside a record: the writer was stopped while writing it.
@@ -44,20 +52,116 @@ impl std::fmt::Display for TailReason {
 pub struct Tail {
     /// Byte offset of the first byte ignored.
     pub offset: u64,
-    /// Bytes ignored, from `offset` to the end of the file.
+    /// Bytes ignored, from `offset` on (to the end of the file, or to where the search for a whole
+    /// record gave up).
     pub ignored_bytes: u64,
     /// Why.
     pub reason: TailReason,
 }
 
+/// The damaged stretches a reader skipped between whole records.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Damage {
+    /// Stretches skipped.
+    pub stretches: u64,
+    /// Bytes skipped in them.
+    pub skipped_bytes: u64,
+    /// Frames missing across them, from the frame numbers on either side.
+    pub frames_lost: u64,
+    /// Offset and reason of the first stretch.
+    pub first: Option<(u64, TailReason)>,
+}
+
+impl Damage {
+    /// Whether anything was skipped.
+    pub fn any(&self) -> bool {
+        self.stretches > 0
+    }
+}
+
+/// Bytes read ahead of the current position, so that a damaged record can be searched past.
+#[derive(Debug)]
+struct Lookahead<R> {
+    input: R,
+    buf: Vec<u8>,
+    start: usize,
+    ended: bool,
+}
+
+/// Bytes asked of the input at a time.
+const READ_CHUNK: usize = 64 * 1024;
+
+impl<R: Read> Lookahead<R> {
+    /// The next `n` bytes from the current position (fewer only where the input ends).
+    fn peek(&mut self, n: usize) -> io::Result<&[u8]> {
+        while self.buf.len() - self.start < n && !self.ended {
+            if self.start > 0 {
+                self.buf.drain(..self.start);
+                self.start = 0;
+            }
+            let have = self.buf.len();
+            self.buf.resize(have + (n - have).max(READ_CHUNK), 0);
+            let got = loop {
+                match self.input.read(self.buf.get_mut(have..).unwrap_or_default()) {
+                    Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+                    other => break other,
+                }
+            };
+            let got = match got {
+                Ok(k) => k,
+                Err(e) => {
+                    self.buf.truncate(have);
+                    return Err(e);
+                }
+            };
+            self.buf.truncate(have + got);
+            self.ended = got == 0;
+        }
+        let end = self.buf.len().min(self.start.saturating_add(n));
+        Ok(self.buf.get(self.start..end).unwrap_or_default())
+    }
+
+    /// Moves the current position `n` bytes on (at most to what was read).
+    fn consume(&mut self, n: usize) {
+        self.start = self.start.saturating_add(n).min(self.buf.len());
+    }
+}
+
+/// What the bytes at the current position hold.
+enum Framed {
+    /// Nothing: the input ended exactly here.
+    End,
+    /// A whole record whose CRC matches, `len` bytes with its prefix; its payload is in the buffer.
+    Whole(usize),
+    /// Not a whole record.
+    Bad(TailReason),
+}
+
+fn decode_exact<T: DeserializeOwned>(payload: &[u8]) -> Option<T> {
+    match postcard::take_from_bytes::<T>(payload) {
+        Ok((value, [])) => Some(value),
+        _ => None,
+    }
+}
+
+/// A damaged stretch being searched past.
+#[derive(Clone, Copy, Debug)]
+struct Search {
+    offset: u64,
+    reason: TailReason,
+    skipped: u64,
+}
+
 /// An open recording: its header, and its frames as an iterator.
 #[derive(Debug)]
 pub struct Recording<R: Read = BufReader<File>> {
-    input: R,
+    input: Lookahead<R>,
     header: Header,
     offset: u64,
     frames: u64,
+    last_frame: Option<u64>,
     tail: Option<Tail>,
+    damage: Damage,
     done: bool,
     buf: Vec<u8>,
 }
@@ -69,134 +173,132 @@ impl Recording<BufReader<File>> {
     }
 }
 
-/// Reads until `buf` is full or the input ends; returns the bytes read.
-fn read_up_to<R: Read>(input: &mut R, buf: &mut [u8]) -> io::Result<usize> {
-    let mut n = 0;
-    while let Some(rest) = buf.get_mut(n..).filter(|r| !r.is_empty()) {
-        match input.read(rest) {
-            Ok(0) => break,
-            Ok(k) => n += k,
-            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
-            Err(e) => return Err(e),
-        }
-    }
-    Ok(n)
-}
-
-/// What reading one framed record gave.
-enum Framed {
-    /// The input ended exactly at a record boundary.
-    End,
-    /// A whole record whose CRC matches; its payload is in the buffer.
-    Whole,
-    /// A torn or corrupt record: why, and the bytes of it already consumed.
-    Bad(TailReason, u64),
-}
-
-fn decode_exact<T: DeserializeOwned>(payload: &[u8]) -> Option<T> {
-    match postcard::take_from_bytes::<T>(payload) {
-        Ok((value, [])) => Some(value),
-        _ => None,
-    }
-}
-
 impl<R: Read> Recording<R> {
     /// Reads the preamble and the header from `input`.
-    pub fn from_reader(mut input: R) -> Result<Recording<R>, RecordingError> {
-        let mut preamble = [0u8; MAGIC.len() + 2];
-        let n = read_up_to(&mut input, &mut preamble)?;
-        let got = preamble.get(..n).unwrap_or_default();
+    pub fn from_reader(input: R) -> Result<Recording<R>, RecordingError> {
+        let mut input = Lookahead { input, buf: Vec::new(), start: 0, ended: false };
+        let preamble_len = MAGIC.len() + 2;
+        let got = input.peek(preamble_len)?;
+        let n = got.len();
         let magic_seen = got.get(..MAGIC.len().min(n)).unwrap_or_default();
         if !MAGIC.starts_with(magic_seen) {
             return Err(RecordingError::NotARecording);
         }
-        let [.., v0, v1] = preamble;
-        if n < preamble.len() {
+        let (Some(&v0), Some(&v1)) = (got.get(MAGIC.len()), got.get(MAGIC.len() + 1)) else {
             return Err(RecordingError::TruncatedHeader { len: n as u64 });
-        }
+        };
         let found = u16::from_le_bytes([v0, v1]);
         if found != FORMAT_VERSION {
             return Err(RecordingError::UnsupportedVersion { found, supported: FORMAT_VERSION });
         }
+        input.consume(preamble_len);
         let mut rec = Recording {
             input,
             header: Header::new("", super::format::Clock::Simulated, None, Vec::new()),
-            offset: preamble.len() as u64,
+            offset: preamble_len as u64,
             frames: 0,
+            last_frame: None,
             tail: None,
+            damage: Damage::default(),
             done: false,
             buf: Vec::new(),
         };
         match rec.read_framed()? {
-            Framed::Whole => {}
-            Framed::End | Framed::Bad(TailReason::Torn, _) => {
-                return Err(RecordingError::TruncatedHeader { len: rec.offset });
+            Framed::Whole(len) => rec.advance(len),
+            Framed::End | Framed::Bad(TailReason::Torn) => {
+                // The input ended inside the header record, so this peek returns all that is left.
+                let rest = rec.input.peek(RECORD_PREFIX_LEN + MAX_RECORD_LEN as usize)?.len();
+                return Err(RecordingError::TruncatedHeader { len: rec.offset + rest as u64 });
             }
-            Framed::Bad(TailReason::BadLength, _) => return Err(RecordingError::CorruptHeader("impossible length")),
-            Framed::Bad(_, _) => return Err(RecordingError::CorruptHeader("checksum mismatch")),
+            Framed::Bad(TailReason::BadLength) => return Err(RecordingError::CorruptHeader("impossible length")),
+            Framed::Bad(_) => return Err(RecordingError::CorruptHeader("checksum mismatch")),
         }
         rec.header = decode_exact(&rec.buf).ok_or(RecordingError::CorruptHeader("undecodable header"))?;
         Ok(rec)
     }
 
-    /// Reads one framed record into `self.buf`, advancing `self.offset` past what it consumed.
-    fn read_framed(&mut self) -> io::Result<Framed> {
-        let mut prefix = [0u8; RECORD_PREFIX_LEN];
-        let n = read_up_to(&mut self.input, &mut prefix)?;
+    fn advance(&mut self, n: usize) {
+        self.input.consume(n);
         self.offset += n as u64;
-        if n == 0 {
-            return Ok(Framed::End);
-        }
-        if n < RECORD_PREFIX_LEN {
-            return Ok(Framed::Bad(TailReason::Torn, n as u64));
-        }
-        let [l0, l1, l2, l3, c0, c1, c2, c3] = prefix;
+    }
+
+    /// Reads the record at the current position into `self.buf`, consuming nothing.
+    fn read_framed(&mut self) -> io::Result<Framed> {
+        let prefix = self.input.peek(RECORD_PREFIX_LEN)?;
+        let [l0, l1, l2, l3, c0, c1, c2, c3] = match prefix {
+            [] => return Ok(Framed::End),
+            [a, b, c, d, e, f, g, h] => [*a, *b, *c, *d, *e, *f, *g, *h],
+            _ => return Ok(Framed::Bad(TailReason::Torn)),
+        };
         let len = u32::from_le_bytes([l0, l1, l2, l3]);
         let crc = u32::from_le_bytes([c0, c1, c2, c3]);
         if len > MAX_RECORD_LEN {
-            return Ok(Framed::Bad(TailReason::BadLength, n as u64));
+            return Ok(Framed::Bad(TailReason::BadLength));
         }
-        self.buf.resize(len as usize, 0);
-        let got = read_up_to(&mut self.input, &mut self.buf)?;
-        self.offset += got as u64;
-        let consumed = (n + got) as u64;
-        if got < self.buf.len() {
-            return Ok(Framed::Bad(TailReason::Torn, consumed));
+        let total = RECORD_PREFIX_LEN + len as usize;
+        let record = self.input.peek(total)?;
+        let Some(payload) = record.get(RECORD_PREFIX_LEN..total) else {
+            return Ok(Framed::Bad(TailReason::Torn));
+        };
+        if RECORD_CRC.checksum(payload) != crc {
+            return Ok(Framed::Bad(TailReason::BadChecksum));
         }
-        if RECORD_CRC.checksum(&self.buf) != crc {
-            return Ok(Framed::Bad(TailReason::BadChecksum, consumed));
-        }
-        Ok(Framed::Whole)
+        self.buf.clear();
+        self.buf.extend_from_slice(payload);
+        Ok(Framed::Whole(total))
     }
 
-    /// Ends the frames at a bad record that started `consumed` bytes back.
-    fn stop_at(&mut self, reason: TailReason, consumed: u64) -> io::Result<()> {
-        let rest = io::copy(&mut self.input, &mut io::sink())?;
-        let offset = self.offset - consumed;
-        self.offset += rest;
-        self.tail = Some(Tail { offset, ignored_bytes: consumed + rest, reason });
-        Ok(())
+    /// The frame record at the current position, if a whole one is there.
+    fn frame_here(&mut self) -> io::Result<Result<(FrameRecord, usize), Option<TailReason>>> {
+        Ok(match self.read_framed()? {
+            Framed::End => Err(None),
+            Framed::Bad(reason) => Err(Some(reason)),
+            Framed::Whole(len) => match decode_exact::<FrameRecord>(&self.buf) {
+                Some(frame) => Ok((frame, len)),
+                None => Err(Some(TailReason::Undecodable)),
+            },
+        })
     }
 
     fn next_frame(&mut self) -> io::Result<Option<FrameRecord>> {
-        match self.read_framed()? {
-            Framed::End => Ok(None),
-            Framed::Bad(reason, consumed) => {
-                self.stop_at(reason, consumed)?;
-                Ok(None)
-            }
-            Framed::Whole => match decode_exact::<FrameRecord>(&self.buf) {
-                Some(frame) => {
+        let mut search: Option<Search> = None;
+        loop {
+            match self.frame_here()? {
+                Ok((frame, len)) => {
+                    if let Some(s) = search {
+                        self.note_damage(s, &frame);
+                    }
+                    self.advance(len);
                     self.frames += 1;
-                    Ok(Some(frame))
+                    self.last_frame = Some(frame.frame);
+                    return Ok(Some(frame));
                 }
-                None => {
-                    let consumed = (RECORD_PREFIX_LEN + self.buf.len()) as u64;
-                    self.stop_at(TailReason::Undecodable, consumed)?;
-                    Ok(None)
+                Err(None) => {
+                    if let Some(s) = search {
+                        self.tail = Some(Tail { offset: s.offset, ignored_bytes: s.skipped, reason: s.reason });
+                    }
+                    return Ok(None);
                 }
-            },
+                Err(Some(reason)) => {
+                    let s = search.get_or_insert(Search { offset: self.offset, reason, skipped: 0 });
+                    if s.skipped >= MAX_RESYNC_BYTES {
+                        self.tail = Some(Tail { offset: s.offset, ignored_bytes: s.skipped, reason: s.reason });
+                        return Ok(None);
+                    }
+                    s.skipped += 1;
+                    self.advance(1);
+                }
+            }
         }
+    }
+
+    fn note_damage(&mut self, search: Search, found: &FrameRecord) {
+        let d = &mut self.damage;
+        d.stretches += 1;
+        d.skipped_bytes += search.skipped;
+        let expected = self.last_frame.map_or(0, |f| f.saturating_add(1));
+        d.frames_lost += found.frame.saturating_sub(expected);
+        d.first.get_or_insert((search.offset, search.reason));
     }
 
     /// The header.
@@ -209,23 +311,34 @@ impl<R: Read> Recording<R> {
         self.frames
     }
 
-    /// Bytes read so far (all of them once the frames are exhausted).
+    /// Bytes read so far, up to the end of the last frame or stretch skipped.
     pub fn bytes_read(&self) -> u64 {
         self.offset
     }
 
-    /// Once the frames are exhausted: the torn or corrupt tail they stopped before, if any.
+    /// Once the frames are exhausted: the torn or damaged tail they stopped before, if any.
     pub fn tail(&self) -> Option<Tail> {
         self.tail
     }
 
+    /// The damaged stretches skipped so far between whole records.
+    pub fn damage(&self) -> Damage {
+        self.damage
+    }
+
     /// Reads every remaining frame; returns them with the tail they stopped before.
-    pub fn read_all(mut self) -> Result<(Header, Vec<FrameRecord>, Option<Tail>), RecordingError> {
+    pub fn read_all(self) -> Result<(Header, Vec<FrameRecord>, Option<Tail>), RecordingError> {
+        let (header, frames, tail, _) = self.read_all_with_damage()?;
+        Ok((header, frames, tail))
+    }
+
+    /// Reads every remaining frame; returns them with the tail and the damage skipped.
+    pub fn read_all_with_damage(mut self) -> Result<(Header, Vec<FrameRecord>, Option<Tail>, Damage), RecordingError> {
         let mut frames = Vec::new();
         for frame in &mut self {
             frames.push(frame?);
         }
-        Ok((self.header, frames, self.tail))
+        Ok((self.header, frames, self.tail, self.damage))
     }
 }
 
@@ -343,21 +456,37 @@ mod tests {
     }
 
     #[test]
-    fn a_corrupt_record_ends_the_frames_and_is_reported() {
+    fn a_corrupt_record_is_skipped_and_counted() {
         let (bytes, ends) = recording(4);
         let mut flipped = bytes.clone();
         flipped[ends[2] + 10] ^= 0x40;
-        let (_, frames, tail) = Recording::from_reader(&flipped[..]).unwrap().read_all().unwrap();
-        assert_eq!(frames.len(), 2);
-        let ignored = (bytes.len() - ends[2]) as u64;
+        let (_, frames, tail, damage) = Recording::from_reader(&flipped[..]).unwrap().read_all_with_damage().unwrap();
+        assert_eq!(frames, [0, 1, 3].map(frame).to_vec());
+        assert_eq!(tail, None);
+        let skipped = (ends[3] - ends[2]) as u64;
         assert_eq!(
-            tail,
-            Some(Tail { offset: ends[2] as u64, ignored_bytes: ignored, reason: TailReason::BadChecksum })
+            damage,
+            Damage {
+                stretches: 1,
+                skipped_bytes: skipped,
+                frames_lost: 1,
+                first: Some((ends[2] as u64, TailReason::BadChecksum))
+            }
         );
         let mut long = bytes.clone();
         long[ends[1] + 3] = 0xff;
-        let (_, frames, tail) = Recording::from_reader(&long[..]).unwrap().read_all().unwrap();
-        assert_eq!((frames.len(), tail.map(|t| t.reason)), (1, Some(TailReason::BadLength)));
+        let (_, frames, _, damage) = Recording::from_reader(&long[..]).unwrap().read_all_with_damage().unwrap();
+        assert_eq!(frames, [0, 2, 3].map(frame).to_vec());
+        assert_eq!((damage.frames_lost, damage.first.map(|f| f.1)), (1, Some(TailReason::BadLength)));
+        let mut last = bytes.clone();
+        last[ends[3] + 12] ^= 1;
+        let (_, frames, tail, damage) = Recording::from_reader(&last[..]).unwrap().read_all_with_damage().unwrap();
+        assert_eq!((frames.len(), damage.any()), (3, false));
+        let ignored = (bytes.len() - ends[3]) as u64;
+        assert_eq!(
+            tail,
+            Some(Tail { offset: ends[3] as u64, ignored_bytes: ignored, reason: TailReason::BadChecksum })
+        );
     }
 
     #[test]
@@ -372,5 +501,59 @@ mod tests {
         let (mut bytes, _) = recording(1);
         bytes[20] ^= 1;
         assert!(matches!(Recording::from_reader(&bytes[..]), Err(RecordingError::CorruptHeader(_))));
+    }
+}
+
+/// Regression (hardening issue, defects 7 and 8): one flipped bit ended the frames at the
+/// damaged record (a median 1 098 of 2 400 frames lost) and the tools still exited 0; and after a
+/// bad record the reader copied the rest of its input to nowhere, so `cat m.log /dev/zero |
+/// coach replay /dev/stdin` never ended.
+#[cfg(test)]
+mod damaged_records {
+    use super::*;
+    use crate::recording::format::Clock;
+    use crate::recording::writer::RecordingWriter;
+
+    fn bytes(frames: u64) -> (Vec<u8>, Vec<usize>) {
+        let header = Header::new("test", Clock::Simulated, None, Vec::new());
+        let mut w = RecordingWriter::new(Vec::new(), &header).unwrap();
+        let mut ends = vec![w.bytes() as usize];
+        for n in 0..frames {
+            let f =
+                FrameRecord { frame: n, time_us: n * 16_667, raw: Default::default(), events: vec![], teams: vec![] };
+            w.write_frame(&f).unwrap();
+            ends.push(w.bytes() as usize);
+        }
+        (w.into_inner(), ends)
+    }
+
+    #[test]
+    fn a_flipped_bit_loses_one_frame_not_the_rest() {
+        let (clean, ends) = bytes(200);
+        for record in [0usize, 57, 199] {
+            let mut damaged = clean.clone();
+            damaged[(ends[record] + ends[record + 1]) / 2] ^= 0x10;
+            let (_, frames, tail, damage) =
+                Recording::from_reader(&damaged[..]).unwrap().read_all_with_damage().unwrap();
+            assert_eq!(frames.len(), 199, "record {record}");
+            assert!(frames.iter().all(|f| f.frame != record as u64));
+            if record == 199 {
+                assert_eq!(tail.map(|t| t.reason), Some(TailReason::BadChecksum));
+            } else {
+                assert_eq!((damage.stretches, damage.frames_lost, tail), (1, 1, None), "record {record}");
+            }
+        }
+    }
+
+    #[test]
+    fn endless_input_after_a_bad_record_is_not_read_forever() {
+        let (clean, _) = bytes(10);
+        let endless = (&clean[..]).chain(std::io::repeat(0));
+        let mut recording = Recording::from_reader(endless).unwrap();
+        let frames = recording.by_ref().count();
+        assert_eq!(frames, 10);
+        let tail = recording.tail().unwrap();
+        assert_eq!((tail.offset, tail.ignored_bytes), (clean.len() as u64, MAX_RESYNC_BYTES));
+        assert_eq!(tail.reason, TailReason::Undecodable);
     }
 }

@@ -30,7 +30,7 @@ impl Timeline {
     }
 
     /// The timeline of an open recording, read to its end.
-    pub fn from_recording<R: Read>(recording: Recording<R>) -> Result<Timeline, RecordingError> {
+    pub fn from_recording<R: Read>(mut recording: Recording<R>) -> Result<Timeline, RecordingError> {
         let header = recording.header().clone();
         let (frame_dt, half_secs) =
             header.sim.as_ref().map_or((DEFAULT_FRAME_DT, DEFAULT_HALF_SECS), |s| (s.frame_dt, s.half_secs));
@@ -38,9 +38,19 @@ impl Timeline {
         let teams = TeamNames { yellow: spec(TeamColor::Yellow), blue: spec(TeamColor::Blue) };
         let mut timeline = Timeline::new(teams, frame_dt, half_secs);
         let mut state = Carried::default();
-        for record in recording {
+        for record in &mut recording {
             let frame = state.frame(&record?, half_secs);
             timeline.frames.push(frame);
+        }
+        let damage = recording.damage();
+        if damage.any() {
+            eprintln!(
+                "coach view: {} damaged stretch(es) of the recording skipped: {} bytes, {} frames lost",
+                damage.stretches, damage.skipped_bytes, damage.frames_lost
+            );
+        }
+        if let Some(t) = recording.tail() {
+            eprintln!("coach view: {} bytes at the end ignored ({} at byte {})", t.ignored_bytes, t.reason, t.offset);
         }
         Ok(timeline)
     }
