@@ -179,14 +179,14 @@ impl<P: Policy> Coach<P> {
             return None;
         }
         let mut stack = self.stack.clone();
-        stack.push(observation::frame_features(world, info));
+        stack.push(observation::frame_features(world, info, self.formation));
         observation::stacked(&stack)
     }
 
     /// Pushes the frame's features; returns the stacked observation when a decision is due (the
     /// first frame, then every `decision_interval` frames).
     pub fn observe(&mut self, world: &World, info: &MatchInfo) -> Option<Observation> {
-        self.stack.push(observation::frame_features(world, info));
+        self.stack.push(observation::frame_features(world, info, self.formation));
         let interval = self.config.decision_interval.max(1);
         let since = match self.frames_since_decision {
             Some(n) if n.saturating_add(1) < interval => n + 1,

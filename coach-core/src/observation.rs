@@ -19,26 +19,32 @@
 //! | 29 + 5j | 1 | opponent j seen (1) or not (0) | — |
 //! | 40 | 1 | goal difference (ours − theirs) | ÷ 10 |
 //! | 41 | 1 | match time left | fraction, 1 → 0 |
+//! | 42 + i | 1 | own robot i's role in the formation in force | attacker −0.67, defender 0, goalkeeper 0.67 |
 //!
+//! The roles are the coach's own state, not the camera's: without them a policy cannot tell a
+//! decision that keeps the formation from one that swaps the keeper with an attacker (version 1
+//! of this layout had no roles).
 //! Every value is clamped to ±[`FEATURE_LIMIT`], so any valid world gives finite, bounded
 //! features. An unseen robot has all its features 0, its `seen` flag included.
 //!
 //! ```
 //! use coach_core::observation::{self, MatchInfo, FRAME_DIM};
 //! use coach_core::world::World;
-//! let f = observation::frame_features(&World::default(), &MatchInfo::KICK_OFF);
+//! use coach_core::formation::Formation;
+//! let f = observation::frame_features(&World::default(), &MatchInfo::KICK_OFF, Formation::BALANCED);
 //! assert_eq!(f.len(), FRAME_DIM);
-//! assert_eq!(f[41], 1.0);
+//! assert_eq!((f[41], f[42]), (1.0, 0.67), "time left, then robot 0 keeps goal in GDA");
 //! ```
 
 use crate::field::{GOAL_DEPTH, HALF_LENGTH, HALF_WIDTH, Vec2};
+use crate::formation::Formation;
 use crate::stack::FrameStack;
 use crate::world::{ROBOTS_PER_TEAM, Robot, World};
 
 /// Version of the observation layout; models record it and are refused on a mismatch.
-pub const OBS_VERSION: u32 = 1;
+pub const OBS_VERSION: u32 = 2;
 /// Floats per frame.
-pub const FRAME_DIM: usize = 4 + 7 * ROBOTS_PER_TEAM + 5 * ROBOTS_PER_TEAM + 2;
+pub const FRAME_DIM: usize = 4 + 7 * ROBOTS_PER_TEAM + 5 * ROBOTS_PER_TEAM + 2 + ROBOTS_PER_TEAM;
 /// Frames a policy sees.
 pub const STACK_FRAMES: usize = 4;
 /// Frames between two sampled frames.
@@ -56,7 +62,7 @@ const BALL_SPEED_SCALE: f32 = 2.0;
 const ROBOT_SPEED_SCALE: f32 = 1.5;
 const GOAL_DIFFERENCE_SCALE: f32 = 10.0;
 
-const _: () = assert!(FRAME_DIM == 42);
+const _: () = assert!(FRAME_DIM == 45);
 const _: () = assert!((STACK_FRAMES - 1) * STACK_INTERVAL < STACK_CAPACITY, "sampled frames must fit in the stack");
 
 /// One frame's features.
@@ -77,6 +83,7 @@ pub const FRAME_LAYOUT: [&str; FRAME_DIM] = [
     "opp1.x", "opp1.y", "opp1.vx", "opp1.vy", "opp1.seen",
     "opp2.x", "opp2.y", "opp2.vx", "opp2.vy", "opp2.seen",
     "goal_difference", "time_left",
+    "own0.role", "own1.role", "own2.role",
 ];
 
 /// What the coach knows of the match beyond the field: score and clock.
@@ -143,8 +150,8 @@ fn write_opponent(out: &mut [f32], robot: &Option<Robot>) {
     }
 }
 
-/// The features of one frame.
-pub fn frame_features(world: &World, info: &MatchInfo) -> FrameFeatures {
+/// The features of one frame, seen with `in_force` the formation in force.
+pub fn frame_features(world: &World, info: &MatchInfo, in_force: Formation) -> FrameFeatures {
     let mut f = [0.0; FRAME_DIM];
     let (ball, rest) = f.split_at_mut(4);
     write_position(ball, world.ball.pos);
@@ -159,9 +166,13 @@ pub fn frame_features(world: &World, info: &MatchInfo) -> FrameFeatures {
     for (chunk, robot) in theirs.chunks_exact_mut(5).zip(world.theirs.iter()) {
         write_opponent(chunk, robot);
     }
-    if let [diff, time] = tail {
+    let (score, roles) = tail.split_at_mut(2);
+    if let [diff, time] = score {
         *diff = bounded(info.goal_difference() as f32 / GOAL_DIFFERENCE_SCALE);
         *time = bounded(info.time_left).clamp(0.0, 1.0);
+    }
+    for (slot, role) in roles.iter_mut().zip(in_force.0) {
+        *slot = role.ddpg_center();
     }
     f
 }
@@ -206,7 +217,7 @@ mod tests {
         let info = MatchInfo::KICK_OFF;
         for x in [-0.7, 0.1, 0.4] {
             let w = World { ball: Ball { pos: Vec2::new(x, -0.2), vel: Vec2::zeros() }, ..world() };
-            stack.push(frame_features(&w, &info));
+            stack.push(frame_features(&w, &info, Formation::BALANCED));
         }
         let p = newest_ball_position(&stacked(&stack).unwrap());
         assert!((p.x - 0.4).abs() < 1e-6 && (p.y + 0.2).abs() < 1e-6, "{p:?}");
@@ -215,7 +226,7 @@ mod tests {
     #[test]
     fn the_layout_is_as_documented() {
         let info = MatchInfo { goals_for: 3, goals_against: 1, time_left: 0.25 };
-        let f = frame_features(&world(), &info);
+        let f = frame_features(&world(), &info, Formation::BALANCED);
         assert_eq!(&f[0..4], &[0.5, -0.5, 0.5, 0.0]);
         assert!((f[4] - -0.6 / 0.85).abs() < 1e-6);
         assert!((f[6] - 1.0).abs() < 1e-6 && f[7].abs() < 1e-6);
@@ -255,7 +266,7 @@ mod tests {
                 ours: [Some(r), None, Some(r)],
                 theirs: [Some(r), Some(r), None],
             };
-            let f = frame_features(&w, &MatchInfo { goals_for: gf, goals_against: ga, time_left: left });
+            let f = frame_features(&w, &MatchInfo { goals_for: gf, goals_against: ga, time_left: left }, Formation::BALANCED);
             prop_assert!(f.iter().all(|v| v.is_finite() && v.abs() <= FEATURE_LIMIT));
         }
     }

@@ -69,7 +69,7 @@ fn check_observation() -> u32 {
     };
     let mut stack = ObservationStack::new([0.0; FRAME_DIM]);
     for _ in 0..60 {
-        stack.push(observation::frame_features(&world, &MatchInfo::KICK_OFF));
+        stack.push(observation::frame_features(&world, &MatchInfo::KICK_OFF, Formation::BALANCED));
     }
     match observation::stacked(&stack) {
         Some(obs) if obs.len() == OBS_DIM && obs[0] == -0.5 && obs[OBS_DIM - FRAME_DIM + 24] == 1.0 => {}
