@@ -92,7 +92,7 @@ fn bad_blobs(dir: &Path) -> Vec<(PathBuf, &'static str)> {
     let files = [
         ("truncated.mlp", good[..good.len() - 10].to_vec(), "where its header says"),
         ("flipped.mlp", flip(&good, good.len() / 2), "CRC does not match: it is corrupted"),
-        ("old.mlp", old.to_blob().unwrap(), "trained on observation layout 0, this build makes layout 1"),
+        ("old.mlp", old.to_blob().unwrap(), "trained on observation layout 0, this build makes layout 2"),
     ];
     files
         .into_iter()
@@ -119,7 +119,7 @@ fn bad_onnx_files_are_refused_at_load_naming_the_problem() {
     let path = dir.join("old.onnx");
     onnx::export(&old, &path, &[]).unwrap();
     let err = TractPolicy::load(&path).unwrap_err().to_string();
-    assert!(err.contains("was made for observation v0, but this coach-core builds observation v1"), "{err}");
+    assert!(err.contains("was made for observation v0, but this coach-core builds observation v2"), "{err}");
     let err = format!("{:#}", OwnedMlp::load(&path).unwrap_err());
     assert!(err.contains("trained on observation layout 0"), "{err}");
 }
@@ -250,13 +250,13 @@ fn an_endless_model_file_is_refused_at_the_size_limit() {
 }
 
 /// Regression (hardening issue, defect 4): `coach model random` allocated whatever shape it was
-/// given, so `--dims 168,100000000,27` aborted the process (SIGABRT, allocation failed). A shape
+/// given, so `--dims 180,100000000,27` aborted the process (SIGABRT, allocation failed). A shape
 /// with more parameters than a model file may hold is now refused before anything is allocated.
 #[test]
 fn a_random_model_too_large_to_hold_is_refused() {
     let d = dir("huge_random");
     let out_path = d.join("huge.onnx");
-    let out = coach(&["model", "random", "--dims", "168,100000000,27", "-o", out_path.to_str().unwrap()]);
+    let out = coach(&["model", "random", "--dims", "180,100000000,27", "-o", out_path.to_str().unwrap()]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{stderr}");
     assert!(stderr.contains("more than the") && !out_path.exists(), "{stderr}");
@@ -271,5 +271,5 @@ fn inspect_describes_a_compiled_blob() {
     let out = coach(&["model", "inspect", blob.to_str().unwrap()]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    assert!(stdout.contains("compiled MLP blob") && stdout.contains("168-128-128-3"), "{stdout}");
+    assert!(stdout.contains("compiled MLP blob") && stdout.contains("180-128-128-3"), "{stdout}");
 }

@@ -34,7 +34,7 @@ fn random_model(dir: &Path, mapping: &str, seed: &str) -> PathBuf {
     let path = dir.join(format!("{mapping}-{seed}.onnx"));
     let p = path.to_str().unwrap();
     let text = stdout(&coach(&["model", "random", "--mapping", mapping, "--seed", seed, "-o", p]));
-    assert!(text.contains("wrote") && text.contains("168-128-128"), "{text}");
+    assert!(text.contains("wrote") && text.contains("180-128-128"), "{text}");
     path
 }
 
@@ -44,12 +44,12 @@ fn model_random_then_inspect() {
     let path = random_model(&dir, "q", "3");
     let p = path.to_str().unwrap();
     let text = stdout(&coach(&["model", "inspect", p]));
-    assert!(text.contains("input obs: f32 [1, 168]") && text.contains("output outputs: f32 [1, 27]"), "{text}");
+    assert!(text.contains("input obs: f32 [1, 180]") && text.contains("output outputs: f32 [1, 27]"), "{text}");
     assert!(text.contains("Gemm → Relu → Gemm → Relu → Gemm") && text.contains("no model card"), "{text}");
     let v: serde_json::Value = serde_json::from_str(&stdout(&coach(&["model", "inspect", p, "--json"]))).unwrap();
-    assert_eq!(v["parameter_count"], 168 * 128 + 128 + 128 * 128 + 128 + 128 * 27 + 27);
+    assert_eq!(v["parameter_count"], 180 * 128 + 128 + 128 * 128 + 128 + 128 * 27 + 27);
     assert_eq!(v["metadata"]["coach.mapping"], "q");
-    assert_eq!(v["metadata"]["coach.obs_version"], "1");
+    assert_eq!(v["metadata"]["coach.obs_version"], "2");
     assert_eq!(v["metadata"]["coach.seed"], "3");
     assert_eq!(v["ops"].as_array().unwrap().len(), 5);
     assert!(v["card"].is_null());
@@ -76,7 +76,7 @@ fn model_run_gives_outputs_and_a_formation_per_observation() {
     for mapping in ["q", "ddpg"] {
         let path = random_model(&dir, mapping, "1");
         let obs_path = dir.join("obs.json");
-        let observations: Vec<Vec<f32>> = (0..3).map(|i| vec![0.1 * i as f32; 168]).collect();
+        let observations: Vec<Vec<f32>> = (0..3).map(|i| vec![0.1 * i as f32; 180]).collect();
         std::fs::write(&obs_path, serde_json::to_string(&observations).unwrap()).unwrap();
         let out = coach(&["model", "run", path.to_str().unwrap(), "--obs", obs_path.to_str().unwrap()]);
         let v: serde_json::Value = serde_json::from_str(&stdout(&out)).unwrap();
@@ -98,9 +98,9 @@ fn model_run_names_the_observation_of_the_wrong_length() {
     let dir = dir("run_bad");
     let path = random_model(&dir, "q", "2");
     let obs_path = dir.join("obs.json");
-    std::fs::write(&obs_path, format!("[{:?}, [0.5, 0.5]]", vec![0.0; 168])).unwrap();
+    std::fs::write(&obs_path, format!("[{:?}, [0.5, 0.5]]", vec![0.0; 180])).unwrap();
     let err = fails(&coach(&["model", "run", path.to_str().unwrap(), "--obs", obs_path.to_str().unwrap()]));
-    assert!(err.contains("observation 1 has 2 values, the model expects 168"), "{err}");
+    assert!(err.contains("observation 1 has 2 values, the model expects 180"), "{err}");
     std::fs::write(&obs_path, "{\"not\": \"a list\"}").unwrap();
     let err = fails(&coach(&["model", "run", path.to_str().unwrap(), "--obs", obs_path.to_str().unwrap()]));
     assert!(err.contains("is not a JSON array of observation vectors"), "{err}");
@@ -126,9 +126,9 @@ fn model_bad_model_files_exit_1_with_the_reason() {
     }
     let narrow = dir.join("narrow.onnx");
     let err = fails(&coach(&["model", "random", "--dims", "120,27", "-o", narrow.to_str().unwrap()]));
-    assert!(err.contains("must start with the observation width 168"), "{err}");
+    assert!(err.contains("must start with the observation width 180"), "{err}");
     let err =
-        fails(&coach(&["model", "random", "--dims", "168,27", "--mapping", "ddpg", "-o", narrow.to_str().unwrap()]));
+        fails(&coach(&["model", "random", "--dims", "180,27", "--mapping", "ddpg", "-o", narrow.to_str().unwrap()]));
     assert!(err.contains("a `ddpg` network needs 3 outputs, this one has 27"), "{err}");
 }
 
@@ -143,7 +143,7 @@ fn model_compile_writes_a_blob_coach_core_opens() {
     let spec = onnx::read_spec(&path).unwrap();
     let mut buffer = vec![0.0; spec.parameter_count()];
     let mlp = coach_core::mlp::Mlp::open(&blob, &mut buffer).unwrap();
-    let obs = vec![0.25; 168];
+    let obs = vec![0.25; 180];
     let mut out = [0.0; 3];
     mlp.forward(&obs, &mut out).unwrap();
     for (a, b) in out.iter().zip(spec.forward(&obs)) {

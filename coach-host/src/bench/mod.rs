@@ -16,7 +16,7 @@
 //!   (`{"tract_infer_us", "mlp_infer_us"}`).
 //!
 //! The model is `--model`, else `models/ddpg.onnx` if it exists, else a seeded random
-//! 168-128-128-27 Q-network made in memory ([`model::BenchModel::choose`]); the text report says
+//! 180-128-128-27 Q-network made in memory ([`model::BenchModel::choose`]); the text report says
 //! which, and with `--json` it goes to standard error. Allocations are counted by the `coach`
 //! binary's [`alloc::CountingAllocator`]; without it they are reported as `null`.
 //!
@@ -57,7 +57,7 @@ pub const INFER_OBSERVATIONS: usize = 4_000;
 #[derive(Debug, clap::Args)]
 pub struct TickArgs {
     /// ONNX model to run [default: models/ddpg.onnx if it exists, else a seeded random
-    /// 168-128-128-27 Q-network].
+    /// 180-128-128-27 Q-network].
     #[arg(long)]
     pub model: Option<PathBuf>,
     /// Frames of recorded match play to tick over.
@@ -72,7 +72,7 @@ pub struct TickArgs {
 #[derive(Debug, clap::Args)]
 pub struct InferArgs {
     /// ONNX model to run [default: models/ddpg.onnx if it exists, else a seeded random
-    /// 168-128-128-27 Q-network].
+    /// 180-128-128-27 Q-network].
     #[arg(long)]
     pub model: Option<PathBuf>,
     /// Print one JSON object instead of text.

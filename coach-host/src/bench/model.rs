@@ -120,7 +120,7 @@ mod tests {
     #[test]
     fn both_forms_run_the_same_network() {
         let model = BenchModel::random(Mapping::Ddpg, 4).unwrap();
-        assert!(model.description().contains("ddpg 168-128-128-3 (seed 4"), "{}", model.description());
+        assert!(model.description().contains("ddpg 180-128-128-3 (seed 4"), "{}", model.description());
         let mut buffer = model.weight_buffer();
         let mut mlp = model.mlp(&mut buffer).unwrap();
         let mut tract = model.tract().unwrap();

@@ -196,7 +196,11 @@ impl Recording {
                 stack.clear();
             }
             let Ok(world) = &frame.world else { continue };
-            stack.push(observation::frame_features(world, &frame.info, TEAMS[usize::from(frame.color == TeamColor::Blue)]));
+            stack.push(observation::frame_features(
+                world,
+                &frame.info,
+                TEAMS[usize::from(frame.color == TeamColor::Blue)],
+            ));
             if valid.is_multiple_of(every)
                 && let Some(obs) = observation::stacked(&stack)
             {

@@ -5,7 +5,7 @@
 //! - `coach model run PATH --obs FILE`: FILE (or `-` for standard input) is a JSON array of
 //!   observation vectors; standard output gets a JSON array with one
 //!   `{"outputs": [...], "formation": "GDA"}` per observation.
-//! - `coach model random [--dims 168,128,128,27] [--mapping q|ddpg] [--seed S] -o PATH`: a seeded
+//! - `coach model random [--dims 180,128,128,27] [--mapping q|ddpg] [--seed S] -o PATH`: a seeded
 //!   random network (ReLU hidden layers), the stand-in for trained models in tests and benchmarks.
 //! - `coach model compile PATH -o OUT`: the ONNX network as coach-core's no_std model blob
 //!   ([`coach_core::mlp`]), checked by opening it as the coach would and comparing its outputs
@@ -50,7 +50,7 @@ pub enum ModelCommand {
     /// Write a seeded random model.
     Random {
         /// Layer widths, input first; the input must be the observation width and the last the
-        /// mapping's output count [default: 168,128,128,27 for q, 168,128,128,3 for ddpg].
+        /// mapping's output count [default: 180,128,128,27 for q, 180,128,128,3 for ddpg].
         #[arg(long, value_delimiter = ',')]
         dims: Option<Vec<usize>>,
         /// Output mapping: `q` (27 Q-values) or `ddpg` (3 tanh outputs).

@@ -367,7 +367,7 @@ impl MlpSpec {
         self.layers.iter().map(|l| l.weights.len() + l.bias.len()).sum()
     }
 
-    /// The widths, input first: `[168, 128, 128, 27]`.
+    /// The widths, input first: `[180, 128, 128, 27]`.
     pub fn dims(&self) -> Vec<usize> {
         self.layers.first().map(|l| l.in_dim).into_iter().chain(self.layers.iter().map(|l| l.out_dim)).collect()
     }

@@ -51,7 +51,7 @@ impl TensorInfo {
         }
     }
 
-    /// `f32 [1, 168]`.
+    /// `f32 [1, 180]`.
     pub fn describe(&self) -> String {
         format!("{} [{}]", self.elem_type, self.shape.join(", "))
     }

@@ -216,11 +216,11 @@ mod tests {
     #[test]
     fn models_a_coach_cannot_feed_are_refused() {
         let err = load_error(&spec(&[120, 16, 27], Mapping::QValues, 0), "narrow.onnx");
-        assert!(err.ends_with("model expects 120 inputs, coach-core observation v1 has 168"), "{err}");
+        assert!(err.ends_with("model expects 120 inputs, coach-core observation v2 has 180"), "{err}");
         let mut old = spec(&[OBS_DIM, 8, 3], Mapping::Ddpg, 0);
         old.obs_version = 0;
         let err = load_error(&old, "old.onnx");
-        assert!(err.contains("was made for observation v0, but this coach-core builds observation v1"), "{err}");
+        assert!(err.contains("was made for observation v0, but this coach-core builds observation v2"), "{err}");
     }
 
     #[test]
@@ -244,7 +244,7 @@ mod tests {
         onnx::export(&spec(&[OBS_DIM, 4, 3], Mapping::Ddpg, 0), &path, &[]).unwrap();
         let mut policy = TractPolicy::load(&path).unwrap();
         let err = policy.outputs(&[0.0; 10]).unwrap_err().to_string();
-        assert_eq!(err, "the observation has 10 values, the model expects 168");
+        assert_eq!(err, "the observation has 10 values, the model expects 180");
         assert_eq!(policy.outputs(&[0.0; OBS_DIM]).unwrap().len(), 3);
         assert_eq!(Arc::strong_count(&policy.input), 1, "the plan keeps no reference to the input");
         std::fs::remove_file(&path).unwrap();

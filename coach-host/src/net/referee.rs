@@ -142,7 +142,10 @@ impl RefereeCall {
                 kicker: None,
             }),
         };
-        Ok(RefereeCall { kind, half: cmd.known_half(), timestamp: cmd.timestamp })
+        // "No half" (0, proto3's absent value) and a value outside the enum both say nothing
+        // about the half, so both are `None`, which `to_message` writes back as 0.
+        let half = cmd.known_half().filter(|h| *h != Half::NoHalf);
+        Ok(RefereeCall { kind, half, timestamp: cmd.timestamp })
     }
 
     /// The `VSSRef_Command` of this call.

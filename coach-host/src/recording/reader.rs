@@ -415,8 +415,8 @@ mod tests {
         let w = RecordingWriter::new(Vec::new(), &Header::new("t", Clock::Wall, None, Vec::new())).unwrap();
         let expected: &[u8] = &[
             b'C', b'O', b'A', b'C', b'H', b'R', b'E', b'C', 1, 0, // magic, format version 1
-            7, 0, 0, 0, 0x23, 0x73, 0xb8, 0x28, // payload length, CRC-32
-            1, 1, 1, b't', 1, 0, 0, // obs version, wire version, "t", Wall, no sim, no teams
+            7, 0, 0, 0, 190, 105, 80, 25, // payload length, CRC-32
+            2, 1, 1, b't', 1, 0, 0, // obs version, wire version, "t", Wall, no sim, no teams
         ];
         assert_eq!(w.into_inner(), expected);
     }
