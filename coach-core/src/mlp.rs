@@ -66,7 +66,8 @@ const CRC32: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
 const _: () = assert!(OBS_DIM <= MAX_WIDTH && MAX_POLICY_OUTPUTS <= MAX_WIDTH && MAX_LAYERS <= u8::MAX as usize);
 
 /// A layer's activation function.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Activation {
     /// `x`.
     Identity,
@@ -93,6 +94,21 @@ impl Activation {
             1 => Some(Activation::Relu),
             2 => Some(Activation::Tanh),
             _ => None,
+        }
+    }
+
+    /// The activation of one value.
+    pub fn apply(self, x: f32) -> f32 {
+        match self {
+            Activation::Identity => x,
+            Activation::Relu => {
+                if x < 0.0 {
+                    0.0
+                } else {
+                    x
+                }
+            }
+            Activation::Tanh => libm::tanhf(x),
         }
     }
 

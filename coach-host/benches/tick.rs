@@ -10,12 +10,12 @@ use coach_core::coach::{Coach, CoachConfig};
 use coach_core::policy::Policy;
 use coach_core::skills::TeamSkills;
 use coach_host::bench::model::BenchModel;
-use coach_host::bench::record::{RecordConfig, Recording, record};
+use coach_host::bench::record::{RecordConfig, RecordedPlay, record};
 use coach_host::model::spec::Mapping;
 use criterion::{Criterion, criterion_group, criterion_main};
 
 /// Ticks `coach` over `recording` one frame per call, round and round, the clock running on.
-fn bench_path<P: Policy>(c: &mut Criterion, name: &str, mut coach: Coach<P>, recording: &Recording) {
+fn bench_path<P: Policy>(c: &mut Criterion, name: &str, mut coach: Coach<P>, recording: &RecordedPlay) {
     let frames = recording.frames();
     let (mut next, mut offset) = (0usize, 0u64);
     c.bench_function(name, |b| {

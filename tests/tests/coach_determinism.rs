@@ -8,7 +8,7 @@ use coach_core::policy::Policy;
 use coach_core::skills::TeamSkills;
 use coach_core::world::{Object, TeamColor, WorldError};
 use coach_host::bench::model::BenchModel;
-use coach_host::bench::record::{RecordConfig, Recording, record};
+use coach_host::bench::record::{RecordConfig, RecordedPlay, record};
 use coach_host::model::spec::Mapping;
 
 /// Everything a tick gave, as bits.
@@ -36,7 +36,7 @@ fn bits(out: &TickOutput) -> Bits {
 
 /// Ticks a fresh coach over the recording: every 97th frame is refused, every 89th is missed
 /// (an `idle` tick instead).
-fn replay<P: Policy>(policy: P, recording: &Recording) -> Vec<Bits> {
+fn replay<P: Policy>(policy: P, recording: &RecordedPlay) -> Vec<Bits> {
     let mut coach = Coach::new(policy, TeamSkills::default(), CoachConfig::default());
     let refused = WorldError::NotFinite(Object::Robot(TeamColor::Yellow, 1));
     recording
@@ -74,7 +74,7 @@ fn assert_identical(name: &str, a: &[Bits], b: &[Bits]) {
     assert!(decisions >= a.len() / 70 && stopped > 0 && moving > a.len() / 2, "the replay exercised too little");
 }
 
-fn recording() -> Recording {
+fn recording() -> RecordedPlay {
     record(&RecordConfig { frames: 12_000, seed: 5, half_secs: 60.0 })
 }
 

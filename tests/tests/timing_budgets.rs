@@ -16,7 +16,7 @@ use coach_core::policy::Policy;
 use coach_core::skills::TeamSkills;
 use coach_host::bench::alloc::{self, CountingAllocator};
 use coach_host::bench::model::BenchModel;
-use coach_host::bench::record::{RecordConfig, Recording, record, replay};
+use coach_host::bench::record::{RecordConfig, RecordedPlay, record, replay};
 use coach_host::model::spec::Mapping;
 
 #[global_allocator]
@@ -41,7 +41,7 @@ struct Run {
 
 /// Warms `coach` up, then ticks it over the whole recording, timing each tick and counting
 /// this thread's allocations inside the loop.
-fn run<P: Policy>(coach: &mut Coach<P>, recording: &Recording) -> Run {
+fn run<P: Policy>(coach: &mut Coach<P>, recording: &RecordedPlay) -> Run {
     for frame in recording.frames().iter().take(WARMUP) {
         black_box(replay(coach, frame, 0));
     }
@@ -65,7 +65,7 @@ fn run<P: Policy>(coach: &mut Coach<P>, recording: &Recording) -> Run {
 
 /// Runs until the p99 is within budget, at most [`ROUNDS`] times; returns the run with the best
 /// p99 and the allocations of all runs together.
-fn best_run<P: Policy>(coach: &mut Coach<P>, recording: &Recording) -> (Run, u64) {
+fn best_run<P: Policy>(coach: &mut Coach<P>, recording: &RecordedPlay) -> (Run, u64) {
     let mut best = run(coach, recording);
     let mut allocations = best.allocations;
     for _ in 1..ROUNDS {
@@ -81,7 +81,7 @@ fn best_run<P: Policy>(coach: &mut Coach<P>, recording: &Recording) -> (Run, u64
     (best, allocations)
 }
 
-fn recording() -> Recording {
+fn recording() -> RecordedPlay {
     let r = record(&RecordConfig::frames(TICKS));
     assert_eq!(r.len(), TICKS);
     r

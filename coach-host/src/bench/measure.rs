@@ -1,6 +1,6 @@
 //! Timing the coach tick and inference on recorded match play.
 //!
-//! [`measure_ticks`] replays a [`Recording`] through a coach and times, with [`Instant`], what
+//! [`measure_ticks`] replays a [`RecordedPlay`] through a coach and times, with [`Instant`], what
 //! one vision frame costs on the way to the robots: [`World::from_raw`] on the raw frame, the
 //! coach's tick (decision ticks included, as they come), and the radio frame's encoding. It
 //! counts the heap allocations the calling thread makes over the timed loop. The latencies go into a buffer reserved before
@@ -20,7 +20,7 @@ use serde::Serialize;
 use crate::team::Team;
 
 use super::alloc;
-use super::record::Recording;
+use super::record::RecordedPlay;
 
 /// Frames replayed untimed before the timed loop, at most.
 pub const TICK_WARMUP_FRAMES: usize = 5_000;
@@ -103,7 +103,7 @@ fn deployed_tick<T: Ticker>(coach: &mut T, frame: &super::record::RecordedFrame,
 ///
 /// The first [`TICK_WARMUP_FRAMES`] frames are replayed untimed first (the clock then runs on,
 /// so time never goes back); the coach is reset at every track start, outside the timing.
-pub fn measure_ticks<T: Ticker>(coach: &mut T, recording: &Recording) -> TickStats {
+pub fn measure_ticks<T: Ticker>(coach: &mut T, recording: &RecordedPlay) -> TickStats {
     let frames = recording.frames();
     for (seq, frame) in (0u16..).zip(frames.iter().take(TICK_WARMUP_FRAMES)) {
         black_box(deployed_tick(coach, frame, frame.now_us, seq));

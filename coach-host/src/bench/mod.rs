@@ -44,7 +44,7 @@ use model::BenchModel;
 
 use crate::learned::OwnedMlp;
 use crate::team::{Team, TeamPolicy};
-use record::{RecordConfig, Recording, record};
+use record::{RecordConfig, RecordedPlay, record};
 
 /// Calls timed per backend for the inference figures.
 pub const INFER_CALLS: usize = 50_000;
@@ -119,7 +119,7 @@ impl TickReport {
 }
 
 /// Times inference alone on both backends over observations of `recording`.
-pub fn infer(model: &BenchModel, recording: &Recording) -> Result<InferReport> {
+pub fn infer(model: &BenchModel, recording: &RecordedPlay) -> Result<InferReport> {
     let every = recording.len().div_ceil(INFER_OBSERVATIONS).max(1);
     let observations = recording.observations(every);
     let mut buffer = model.weight_buffer();
@@ -133,7 +133,7 @@ pub fn infer(model: &BenchModel, recording: &Recording) -> Result<InferReport> {
 }
 
 /// Times the tick on both paths over `recording`, then inference alone.
-pub fn tick(model: &BenchModel, recording: &Recording) -> Result<TickReport> {
+pub fn tick(model: &BenchModel, recording: &RecordedPlay) -> Result<TickReport> {
     let policy = OwnedMlp::from_blob(model.blob())?;
     let mut team = Team::new(model.description().to_string(), TeamPolicy::Learned(policy));
     let mlp = measure_ticks(&mut team, recording);
@@ -165,7 +165,7 @@ fn infer_line(r: &InferReport) -> String {
     )
 }
 
-fn recording_text(r: &Recording) -> String {
+fn recording_text(r: &RecordedPlay) -> String {
     let seeds = r.tracks().iter().map(|t| t.seed).collect::<std::collections::BTreeSet<_>>().len();
     format!(
         "{} frames of {} v {} ({} match{}, both teams' views, {} tracks)",

@@ -5,7 +5,7 @@
 //! `seed + 1`, …, and keeps, before every simulator step, what each team's coach is handed: the
 //! raw vision frame with the team's colour and side, the same frame validated into the team's
 //! frame ([`World::from_raw`], refusals kept as the error), and its [`MatchInfo`]. Each match gives two tracks, yellow's view and blue's; a
-//! [`Recording`] holds exactly the number of frames asked for, tracks one after another, each
+//! [`RecordedPlay`] holds exactly the number of frames asked for, tracks one after another, each
 //! frame stamped with a 60 Hz clock that runs on across tracks. The same configuration gives the
 //! same recording.
 
@@ -78,7 +78,7 @@ pub struct TrackInfo {
     pub seed: u64,
     /// Whose view.
     pub color: TeamColor,
-    /// Index of its first frame in [`Recording::frames`].
+    /// Index of its first frame in [`RecordedPlay::frames`].
     pub start: usize,
     /// Its number of frames.
     pub len: usize,
@@ -86,16 +86,16 @@ pub struct TrackInfo {
 
 /// Frames of recorded match play, track after track.
 #[derive(Clone, Debug, Default)]
-pub struct Recording {
+pub struct RecordedPlay {
     frames: Vec<RecordedFrame>,
     tracks: Vec<TrackInfo>,
 }
 
 /// Plays the matches `config` asks for, in parallel, and records them.
-pub fn record(config: &RecordConfig) -> Recording {
+pub fn record(config: &RecordConfig) -> RecordedPlay {
     let referee = RefereeConfig { half_secs: config.half_secs, ..RefereeConfig::default() };
     let steps_per_match = usize::try_from(2 * Referee::new(referee).frames_per_half()).unwrap_or(usize::MAX);
-    let mut recording = Recording::default();
+    let mut recording = RecordedPlay::default();
     let mut seed = config.seed;
     while recording.frames.len() < config.frames {
         let steps_needed = (config.frames - recording.frames.len()).div_ceil(2);
@@ -138,7 +138,7 @@ fn play(config: MatchConfig, steps: usize) -> [View; 2] {
     views
 }
 
-impl Recording {
+impl RecordedPlay {
     /// Appends `view` as a track, cut so that the recording holds at most `limit` frames.
     fn push_track(&mut self, seed: u64, color: TeamColor, view: View, limit: usize) {
         let start = self.frames.len();

@@ -96,38 +96,8 @@ impl FromStr for Mapping {
     }
 }
 
-/// The nonlinearity after a layer.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Activation {
-    /// None: `y = x`.
-    Identity,
-    /// `max(x, 0)`.
-    Relu,
-    /// `tanh(x)`.
-    Tanh,
-}
-
-impl From<Activation> for mlp::Activation {
-    fn from(a: Activation) -> mlp::Activation {
-        match a {
-            Activation::Identity => mlp::Activation::Identity,
-            Activation::Relu => mlp::Activation::Relu,
-            Activation::Tanh => mlp::Activation::Tanh,
-        }
-    }
-}
-
-impl Activation {
-    /// Applies the activation to one value.
-    pub fn apply(self, x: f32) -> f32 {
-        match self {
-            Activation::Identity => x,
-            Activation::Relu => x.max(0.0),
-            Activation::Tanh => x.tanh(),
-        }
-    }
-}
+/// The nonlinearity after a layer: coach-core's, so a spec and its compiled blob name it alike.
+pub use coach_core::mlp::Activation;
 
 /// One dense layer: `y = activation(W·x + b)`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -377,7 +347,7 @@ impl MlpSpec {
     pub fn to_blob(&self) -> Result<Vec<u8>, SpecError> {
         self.validate()?;
         let dims: Vec<u32> = self.dims().iter().map(|&d| u32::try_from(d).unwrap_or(u32::MAX)).collect();
-        let activations: Vec<mlp::Activation> = self.layers.iter().map(|l| l.activation.into()).collect();
+        let activations: Vec<Activation> = self.layers.iter().map(|l| l.activation).collect();
         let weights: Vec<f32> = self.layers.iter().flat_map(|l| l.weights.iter().chain(&l.bias).copied()).collect();
         let write =
             |out: &mut [u8]| mlp::write_blob(out, self.obs_version, self.mapping.into(), &dims, &activations, &weights);

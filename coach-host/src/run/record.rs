@@ -40,7 +40,7 @@ use serde::{Deserialize, Serialize};
 use tracing::warn;
 
 use super::radio_output::{SentFrame, SentLog};
-use super::runner::{CallApplied, FrameRecord as LoopFrame, FrameSink, PlayState, StopCause, StopSent};
+use super::runner::{CallApplied, FrameSink, LoopFrame, PlayState, StopCause, StopSent};
 use crate::net::referee::{CallKind, RestartKind};
 use crate::recording::{
     Clock, FrameRecord, Header, ModelFingerprint, RecordingError, RecordingWriter, RefereeEventRecord, TeamHeader,

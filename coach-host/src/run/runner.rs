@@ -119,7 +119,7 @@ pub struct RunStats {
 
 /// What one frame did, as a recorder sees it.
 #[derive(Clone, Copy, Debug)]
-pub struct FrameRecord<'a> {
+pub struct LoopFrame<'a> {
     /// Microseconds since the loop started, when the datagram was read.
     pub now_us: u64,
     /// FIRASim's step counter.
@@ -186,7 +186,7 @@ pub struct CallApplied<'a> {
 /// Takes each frame's data: where a recorder plugs into the loop.
 pub trait FrameSink: Send {
     /// Called once for every frame that became commands, after they were sent.
-    fn frame(&mut self, record: &FrameRecord<'_>);
+    fn frame(&mut self, record: &LoopFrame<'_>);
     /// Called for every referee call obeyed, after it took effect.
     fn call(&mut self, _call: &CallApplied<'_>) {}
     /// Called for every stop command sent outside a frame's answer, after it was sent.
@@ -454,7 +454,7 @@ impl Runner {
         }
         // The sinks' place in the loop: every frame that became commands, after sending.
         if !self.sinks.is_empty() {
-            let record = FrameRecord {
+            let record = LoopFrame {
                 now_us,
                 step: self.frame.step,
                 raw: &self.frame.raw,

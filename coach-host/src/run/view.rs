@@ -24,7 +24,7 @@ use coach_core::formation::Formation;
 use coach_core::world::{RawFrame, TeamColor};
 use crossbeam_channel::{Receiver, Sender, TrySendError};
 
-use super::runner::{CallApplied, FrameRecord, FrameSink};
+use super::runner::{CallApplied, FrameSink, LoopFrame};
 use crate::net::referee::{CallKind, RestartKind};
 use crate::view::ViewError;
 use crate::view::live::LiveTimeline;
@@ -84,7 +84,7 @@ impl ViewSink {
     }
 
     /// What the page draws of `r`.
-    pub fn sample(&self, r: &FrameRecord<'_>) -> Sample {
+    pub fn sample(&self, r: &LoopFrame<'_>) -> Sample {
         let (ours, theirs) = (r.info.goals_for, r.info.goals_against);
         let score = match self.team {
             TeamColor::Yellow => [ours, theirs],
@@ -97,7 +97,7 @@ impl ViewSink {
 }
 
 impl FrameSink for ViewSink {
-    fn frame(&mut self, record: &FrameRecord<'_>) {
+    fn frame(&mut self, record: &LoopFrame<'_>) {
         let sample = self.sample(record);
         self.offer(ViewMsg::Frame(Box::new(sample)));
     }

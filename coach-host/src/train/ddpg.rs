@@ -25,7 +25,7 @@ use serde::{Deserialize, Serialize};
 
 use super::ddqn::TrainSummary;
 use super::env::{EnvConfig, VecEnv};
-use super::net::Mlp;
+use super::net::TrainableMlp;
 use super::replay::Replay;
 use super::run::{EpisodeLog, EpisodeLogger, Opponents, RunPaths, paper_opponents};
 use crate::model::spec::{Activation, Mapping};
@@ -134,7 +134,7 @@ fn sigma_at(config: &DdpgConfig, episode: u32) -> f32 {
     config.ou_sigma + (config.ou_sigma_end - config.ou_sigma) * t.clamp(0.0, 1.0)
 }
 
-fn networks(config: &DdpgConfig, rng: &mut Pcg64Mcg) -> Result<(Mlp, Mlp)> {
+fn networks(config: &DdpgConfig, rng: &mut Pcg64Mcg) -> Result<(TrainableMlp, TrainableMlp)> {
     let mut actor_dims = vec![OBS_DIM];
     actor_dims.extend(&config.hidden);
     actor_dims.push(ACTION_DIM);
@@ -145,7 +145,7 @@ fn networks(config: &DdpgConfig, rng: &mut Pcg64Mcg) -> Result<(Mlp, Mlp)> {
     critic_dims.push(1);
     let mut critic_acts = vec![Activation::Relu; config.hidden.len()];
     critic_acts.push(Activation::Identity);
-    Ok((Mlp::new(&actor_dims, &actor_acts, rng)?, Mlp::new(&critic_dims, &critic_acts, rng)?))
+    Ok((TrainableMlp::new(&actor_dims, &actor_acts, rng)?, TrainableMlp::new(&critic_dims, &critic_acts, rng)?))
 }
 
 #[derive(Debug, Serialize, Deserialize)]
@@ -158,10 +158,10 @@ struct Checkpoint {
 }
 
 struct Nets {
-    actor: Mlp,
-    critic: Mlp,
-    actor_target: Mlp,
-    critic_target: Mlp,
+    actor: TrainableMlp,
+    critic: TrainableMlp,
+    actor_target: TrainableMlp,
+    critic_target: TrainableMlp,
 }
 
 fn save_checkpoint(path: &Path, nets: &Nets, state: &Checkpoint) -> Result<()> {

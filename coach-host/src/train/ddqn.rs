@@ -23,7 +23,7 @@ use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 
 use super::env::{EnvConfig, VecEnv};
-use super::net::Mlp;
+use super::net::TrainableMlp;
 use super::replay::Replay;
 use super::run::{EpisodeLog, EpisodeLogger, Opponents, RunPaths, paper_opponents};
 use crate::model::spec::{Activation, Mapping, MlpSpec};
@@ -155,23 +155,28 @@ pub struct TrainSummary {
     pub spec: Option<MlpSpec>,
 }
 
-fn q_network(config: &DdqnConfig, rng: &mut Pcg64Mcg) -> Result<Mlp> {
+fn q_network(config: &DdqnConfig, rng: &mut Pcg64Mcg) -> Result<TrainableMlp> {
     let mut dims = vec![OBS_DIM];
     dims.extend(&config.hidden);
     dims.push(FORMATION_COUNT);
     let mut activations = vec![Activation::Relu; config.hidden.len()];
     activations.push(Activation::Identity);
-    Mlp::new(&dims, &activations, rng)
+    TrainableMlp::new(&dims, &activations, rng)
 }
 
-fn save_checkpoint(path: &Path, online: &Mlp, target: &Mlp, state: &Checkpoint) -> Result<()> {
+fn save_checkpoint(path: &Path, online: &TrainableMlp, target: &TrainableMlp, state: &Checkpoint) -> Result<()> {
     let mut tensors = online.tensors("online");
     tensors.extend(target.tensors("target"));
     candle_core::safetensors::save(&tensors, path.with_extension("ckpt.safetensors"))?;
     super::run::write_json_atomically(&path.with_extension("ckpt.json"), &serde_json::to_value(state)?)
 }
 
-fn load_checkpoint(path: &Path, config: &DdqnConfig, online: &Mlp, target: &Mlp) -> Result<Checkpoint> {
+fn load_checkpoint(
+    path: &Path,
+    config: &DdqnConfig,
+    online: &TrainableMlp,
+    target: &TrainableMlp,
+) -> Result<Checkpoint> {
     let json = path.with_extension("ckpt.json");
     let text = std::fs::read_to_string(&json).with_context(|| format!("reading the checkpoint {}", json.display()))?;
     let state: Checkpoint =

@@ -22,15 +22,15 @@ struct Layer {
 }
 
 /// A multilayer perceptron whose parameters candle can differentiate.
-pub struct Mlp {
+pub struct TrainableMlp {
     layers: Vec<Layer>,
     dims: Vec<usize>,
 }
 
-impl Mlp {
+impl TrainableMlp {
     /// A network with `dims` widths (input first) and one activation per layer, weights drawn
     /// uniformly in ±1/√fan_in as PyTorch's `Linear` does, from `rng`.
-    pub fn new(dims: &[usize], activations: &[Activation], rng: &mut Pcg64Mcg) -> Result<Mlp> {
+    pub fn new(dims: &[usize], activations: &[Activation], rng: &mut Pcg64Mcg) -> Result<TrainableMlp> {
         ensure!(dims.len() >= 2 && activations.len() == dims.len() - 1, "an MLP needs n+1 widths for n activations");
         let mut layers = Vec::new();
         for (pair, activation) in dims.windows(2).zip(activations) {
@@ -44,7 +44,7 @@ impl Mlp {
                 activation: *activation,
             });
         }
-        Ok(Mlp { layers, dims: dims.to_vec() })
+        Ok(TrainableMlp { layers, dims: dims.to_vec() })
     }
 
     /// Layer widths, input first.
@@ -78,12 +78,12 @@ impl Mlp {
     }
 
     /// Copies every parameter of `other` into this network (a hard target update).
-    pub fn copy_from(&self, other: &Mlp) -> Result<()> {
+    pub fn copy_from(&self, other: &TrainableMlp) -> Result<()> {
         self.soft_update(other, 1.0)
     }
 
     /// `self ← τ·other + (1 − τ)·self` (a Polyak target update).
-    pub fn soft_update(&self, other: &Mlp, tau: f64) -> Result<()> {
+    pub fn soft_update(&self, other: &TrainableMlp, tau: f64) -> Result<()> {
         ensure!(self.dims == other.dims, "networks of different shapes");
         for (mine, theirs) in self.vars().iter().zip(other.vars()) {
             let mixed = if tau >= 1.0 {
@@ -143,9 +143,9 @@ mod tests {
     use super::*;
     use rand::SeedableRng;
 
-    fn net(seed: u64) -> Mlp {
+    fn net(seed: u64) -> TrainableMlp {
         let mut rng = Pcg64Mcg::seed_from_u64(seed);
-        Mlp::new(&[4, 8, 3], &[Activation::Relu, Activation::Tanh], &mut rng).unwrap()
+        TrainableMlp::new(&[4, 8, 3], &[Activation::Relu, Activation::Tanh], &mut rng).unwrap()
     }
 
     #[test]
@@ -187,7 +187,7 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         for (mapping, out, act) in [(Mapping::QValues, 27, Activation::Identity), (Mapping::Ddpg, 3, Activation::Tanh)]
         {
-            let net = Mlp::new(&[OBS_DIM, 32, out], &[Activation::Relu, act], &mut rng).unwrap();
+            let net = TrainableMlp::new(&[OBS_DIM, 32, out], &[Activation::Relu, act], &mut rng).unwrap();
             let path = dir.join(format!("{mapping:?}.onnx"));
             crate::model::onnx::export(&net.to_spec(mapping).unwrap(), &path, &[]).unwrap();
             let mut tract = crate::model::tract_policy::TractPolicy::load(&path).unwrap();
@@ -204,7 +204,7 @@ mod tests {
     fn a_mismatched_checkpoint_is_refused() {
         let a = net(6);
         let mut rng = Pcg64Mcg::seed_from_u64(0);
-        let other = Mlp::new(&[4, 9, 3], &[Activation::Relu, Activation::Tanh], &mut rng).unwrap();
+        let other = TrainableMlp::new(&[4, 9, 3], &[Activation::Relu, Activation::Tanh], &mut rng).unwrap();
         let err = a.load(&other.tensors("q"), "q").unwrap_err().to_string();
         assert!(err.contains("shape"), "{err}");
         let err = a.load(&HashMap::new(), "q").unwrap_err().to_string();
