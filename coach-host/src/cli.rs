@@ -83,7 +83,7 @@ struct PlayArgs {
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
     matches: u32,
     /// Length of each half in seconds (VSSS: 300).
-    #[arg(long, default_value_t = 300.0, value_parser = positive_seconds, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 300.0, value_parser = crate::arg_values::positive_seconds, allow_negative_numbers = true)]
     half_secs: f32,
     /// One JSON object per match on standard output instead of text.
     #[arg(long)]
@@ -107,7 +107,7 @@ enum BenchWhat {
         #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]
         matches: u32,
         /// Length of each half in seconds.
-        #[arg(long, default_value_t = 300.0, value_parser = positive_seconds, allow_negative_numbers = true)]
+        #[arg(long, default_value_t = 300.0, value_parser = crate::arg_values::positive_seconds, allow_negative_numbers = true)]
         half_secs: f32,
         /// Print `{"frames_per_sec": .., "real_time_factor": ..}`.
         #[arg(long)]
@@ -127,11 +127,6 @@ enum BenchWhat {
     Radio(crate::radio::bench::BenchRadioArgs),
     /// `coach run`'s loop over loopback: vision datagram in → command datagram out.
     Run(crate::run::bench::RunBenchArgs),
-}
-
-pub(crate) fn positive_seconds(s: &str) -> Result<f32, String> {
-    let v: f32 = s.parse().map_err(|_| format!("'{s}' is not a number of seconds"))?;
-    if v.is_finite() && v > 0.0 { Ok(v) } else { Err(format!("the duration must be more than 0 seconds, not {s}")) }
 }
 
 fn match_config(seed: u64, half_secs: f32) -> MatchConfig {

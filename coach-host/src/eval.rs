@@ -17,7 +17,6 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Result, bail};
-use coach_core::formation::{FORMATION_COUNT, Formation};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -26,6 +25,7 @@ use serde_json::Value;
 
 use self::card::RunFacts;
 use crate::figures::{self, EpisodeEntry};
+pub use crate::outcome::{MatchOutcome, top_formations};
 use crate::sim::game::{self, MatchConfig, MatchResult};
 use crate::sim::referee::RefereeConfig;
 use crate::team::TeamSpec;
@@ -56,7 +56,7 @@ pub struct EvalArgs {
     #[arg(long, default_value_t = DEFAULT_EVAL_SEED)]
     pub seed: u64,
     /// Length of each half in seconds.
-    #[arg(long, default_value_t = 300.0, value_parser = crate::cli::positive_seconds, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 300.0, value_parser = crate::arg_values::positive_seconds, allow_negative_numbers = true)]
     pub half_secs: f32,
     /// One JSON object per (policy, opponent) on standard output instead of the tables, each
     /// with the summary's fields and `policy`.
@@ -78,23 +78,6 @@ pub struct EvalArgs {
     /// beside its onnx:PATH model; every policy must have one.
     #[arg(long)]
     pub update_card: bool,
-}
-
-/// One match from the policy's side.
-#[derive(Clone, Debug, Serialize)]
-pub struct MatchOutcome {
-    /// Seed of the match.
-    pub seed: u64,
-    /// Whether the policy played yellow.
-    pub policy_yellow: bool,
-    /// Goals the policy's team scored.
-    pub team_goals: u16,
-    /// Goals the opponent scored.
-    pub opponent_goals: u16,
-    /// Penalties called against the policy's team.
-    pub penalties: u16,
-    /// Frames each formation was in force for the policy's team, by action index.
-    pub formation_frames: Vec<u32>,
 }
 
 /// The summary against one opponent, in the paper's form.
@@ -219,26 +202,6 @@ pub(crate) fn top_formations_text(outcomes: &[MatchOutcome], count: usize) -> St
     let top: Vec<String> =
         top_formations(outcomes, count).iter().map(|(f, p)| format!("{f} {:.0}%", p * 100.0)).collect();
     top.join(", ")
-}
-
-/// The formations most played, as (letters, share of frames), most played first.
-pub fn top_formations(outcomes: &[MatchOutcome], count: usize) -> Vec<(String, f64)> {
-    let mut frames = [0u64; FORMATION_COUNT];
-    for o in outcomes {
-        for (total, f) in frames.iter_mut().zip(&o.formation_frames) {
-            *total += u64::from(*f);
-        }
-    }
-    let all = frames.iter().sum::<u64>().max(1) as f64;
-    let mut ranked: Vec<(String, f64)> = frames
-        .iter()
-        .enumerate()
-        .filter(|(_, f)| **f > 0)
-        .map(|(i, f)| (Formation::from_index(i as u8).map_or_else(|| "?".into(), |x| x.to_string()), *f as f64 / all))
-        .collect();
-    ranked.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
-    ranked.truncate(count);
-    ranked
 }
 
 /// The name a policy's files and report section carry before de-duplication: an
@@ -429,6 +392,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use coach_core::formation::Formation;
 
     fn outcome(team: u16, opp: u16, penalties: u16) -> MatchOutcome {
         MatchOutcome {

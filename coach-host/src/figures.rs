@@ -17,7 +17,7 @@ use anyhow::{Context, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::eval::{MatchOutcome, top_formations};
+use crate::outcome::{MatchOutcome, top_formations};
 
 mod diagnostics;
 mod training_log;

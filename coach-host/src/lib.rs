@@ -5,11 +5,12 @@
 //! | module | what it is |
 //! |---|---|
 //! | [`sim`] | rapier2d physics, the referee, one match frame by frame |
-//! | [`team`] | team controllers: fixed formations, the ball-position coach, learned policies |
+//! | [`team`] | the one coach loop every team plays (fixed formations, the ball coach, learned models, the trainer's learner) |
 //! | [`model`] | policy networks: plain specs, ONNX files, tract inference |
-//! | [`learned`] | learned policies as team controllers, through coach-core's coach loop |
+//! | [`learned`] | learned policies: a model file compiled once into coach-core's MLP, checked once |
 //! | [`train`] | the training environment, DDQN and DDPG, `coach train` |
 //! | [`eval`] | `coach eval`: frozen policies against opponents, the paper's tables, `results.md` |
+//! | [`outcome`] | one evaluation match from the policy's side; the formations it played most |
 //! | [`figures`] | learning curves, action distribution and penalties–goals figures (PNG and SVG) |
 //! | [`bench`](mod@bench) | `coach bench tick` and `coach bench infer`: the coach tick and inference on recorded play |
 //! | [`net`] | FIRASim and VSSReferee over UDP: messages, vision, referee calls, commands, `coach sim-server` |
@@ -17,8 +18,10 @@
 //! | [`recording`] | match recordings: `coach play --record`, `coach replay FILE --check` |
 //! | [`view`] | the browser viewer: `coach view`, `coach view --export`, `coach play --view` |
 //! | [`radio`] | the serial radio link: `serial:PATH@BAUD`, reconnection, link stats, fault injection, `coach bench radio` |
+//! | [`arg_values`] | command-line value parsers the commands share |
 //! | [`cli`] | the `coach` command line |
 
+pub mod arg_values;
 pub mod bench;
 pub mod cli;
 pub mod eval;
@@ -26,6 +29,7 @@ pub mod figures;
 pub mod learned;
 pub mod model;
 pub mod net;
+pub mod outcome;
 pub mod radio;
 pub mod recording;
 pub mod run;

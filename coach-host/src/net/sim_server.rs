@@ -56,10 +56,10 @@ pub struct SimServerArgs {
     #[arg(long, default_value = "127.0.0.1")]
     pub iface: Ipv4Addr,
     /// How many times faster than real time.
-    #[arg(long, default_value_t = 1.0, value_parser = crate::cli::positive_seconds, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 1.0, value_parser = crate::arg_values::positive_seconds, allow_negative_numbers = true)]
     pub speed: f32,
     /// Length of each half, simulated seconds.
-    #[arg(long, default_value_t = 300.0, value_parser = crate::cli::positive_seconds, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 300.0, value_parser = crate::arg_values::positive_seconds, allow_negative_numbers = true)]
     pub half_secs: f32,
     /// Change the teams' sides at half time, as the rules say; VSSReferee (which this server
     /// plays like by default) never does.

@@ -10,7 +10,7 @@
 //! time in; the replay does the same.
 //!
 //! A live recording ([`Clock::Wall`], `coach run --record`) is replayed the same way, and its
-//! events ([`crate::run::record::RunEvent`]) say what the loop did that the coach did not see:
+//! events ([`RunEvent`]) say what the loop did that the coach did not see:
 //!
 //! - a referee call that changed sides reset the coach: the replay resets it there;
 //! - a stop sent between frames took a sequence number: its bytes are rebuilt and compared, and
@@ -31,7 +31,7 @@ use super::RecordingError;
 use super::format::{Clock, FrameRecord, ModelFingerprint, TeamRecord};
 use super::reader::{Damage, Recording, Tail, TailReason};
 use super::recorder::team_record;
-use crate::run::record::RunEvent;
+use super::run_event::RunEvent;
 use crate::team::{Team, TeamOutput, TeamSpec};
 
 /// Why a recording could not be checked at all.

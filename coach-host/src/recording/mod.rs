@@ -6,7 +6,8 @@
 //! |---|---|
 //! | [`format`] | the records ([`Header`], [`FrameRecord`], [`TeamRecord`]) and the byte layout |
 //! | [`writer`] | [`RecordingWriter`]: appends records, flushing each frame |
-//! | [`reader`] | [`Recording`]: the header, then the frames as an iterator; torn tails ignored |
+//! | [`reader`] | [`Recording`]: the header, then the frames as an iterator; damaged records skipped and counted |
+//! | [`run_event`] | [`RunEvent`]: what a live run records beside its frames |
 //! | [`recorder`] | [`MatchRecorder`]: a simulated match, frame by frame, into records |
 //! | [`check`] | `coach replay FILE --check`: fresh controllers must answer identically |
 //! | [`command`] | the `coach replay` command |
@@ -65,6 +66,7 @@ mod error;
 pub mod format;
 pub mod reader;
 pub mod recorder;
+pub mod run_event;
 pub mod writer;
 
 pub use check::{CheckError, CheckOutcome, CheckSummary, Difference, check, check_file};
@@ -75,4 +77,5 @@ pub use format::{
 };
 pub use reader::{Damage, MAX_RESYNC_BYTES, Recording, Tail, TailReason};
 pub use recorder::{MatchRecorder, RecordedMatch, match_header, match_path, play_recorded, radio_bytes, team_record};
+pub use run_event::RunEvent;
 pub use writer::RecordingWriter;

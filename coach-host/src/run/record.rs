@@ -32,11 +32,7 @@ use std::io::Write;
 use std::path::Path;
 use std::sync::{Arc, Mutex, PoisonError};
 
-use coach_core::field::Side;
-use coach_core::robot::WheelSpeeds;
-use coach_core::wire::{CommandFrame, WireMessage};
-use coach_core::world::{ROBOTS_PER_TEAM, RawFrame, TeamColor};
-use serde::{Deserialize, Serialize};
+use coach_core::world::{RawFrame, TeamColor};
 use tracing::warn;
 
 use super::radio_output::{SentFrame, SentLog};
@@ -51,69 +47,7 @@ use crate::team::{TeamOutput, TeamSpec};
 /// The header's source of a `coach run` recording.
 pub const RUN_SOURCE: &str = "coach run";
 
-/// What a live run records beyond the frames, one JSON event each.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
-pub enum RunEvent {
-    /// A referee call the loop obeyed.
-    Referee {
-        /// The command, as VSSReferee names it: `HALT`, `STOP`, `GAME_ON`, `KICKOFF`,
-        /// `PENALTY_KICK`, `GOAL_KICK`, `FREE_BALL`.
-        command: String,
-        /// The team that kicks, for a restart.
-        kicker: Option<TeamColor>,
-        /// The absolute quadrant of a free ball.
-        quadrant: Option<String>,
-        /// The half the referee named.
-        half: Option<String>,
-        /// The referee's clock, seconds.
-        timestamp: f64,
-        /// The loop's play state after it (`Running`, `Halted`, `Stopped`, `Placing`).
-        play: String,
-        /// The side we defend after it.
-        side: Side,
-        /// Whether it changed sides and so reset the coach.
-        reset: bool,
-        /// For a restart, the placement sent: (x, y, heading) of robots 0, 1, 2, team frame.
-        placement: Option<[[f32; 3]; ROBOTS_PER_TEAM]>,
-    },
-    /// A stop command sent between frames.
-    Stop {
-        /// Why: `halt`, `stop`, `placing`, `vision_lost` or `exit`.
-        cause: String,
-        /// Its sequence number.
-        seq: u16,
-        /// Its radio flags.
-        flags: u8,
-        /// Its radio frame, 0x00 delimiter included.
-        radio: Vec<u8>,
-    },
-    /// The referee held play in this frame: the commands sent were stops, not these.
-    Held {
-        /// The play state (`Halted`, `Stopped`, `Placing`).
-        play: String,
-        /// The coach's own wheel commands (left, right) for robots 0, 1, 2, rad/s.
-        coach_wheels: [[f32; 2]; ROBOTS_PER_TEAM],
-        /// The same, as `f32` bits, for a bit-exact check.
-        coach_wheel_bits: [[u32; 2]; ROBOTS_PER_TEAM],
-    },
-}
-
-impl RunEvent {
-    /// The held event for the coach's own `wheels`.
-    pub fn held(play: PlayState, wheels: &[WheelSpeeds; ROBOTS_PER_TEAM]) -> RunEvent {
-        RunEvent::Held {
-            play: format!("{play:?}"),
-            coach_wheels: wheels.map(|w| [w.left, w.right]),
-            coach_wheel_bits: wheels.map(|w| [w.left.to_bits(), w.right.to_bits()]),
-        }
-    }
-
-    /// The radio frame of a stop command: its bytes, 0x00 delimiter included.
-    pub fn stop_bytes(seq: u16, flags: u8) -> Vec<u8> {
-        CommandFrame::from_wheel_speeds(seq, &[WheelSpeeds::STOP; ROBOTS_PER_TEAM], flags).encode_vec().to_vec()
-    }
-}
+pub use crate::recording::RunEvent;
 
 fn cause_name(cause: StopCause) -> &'static str {
     match cause {
@@ -261,7 +195,7 @@ impl<W: Write + Send> RunRecorder<W> {
 impl<W: Write + Send> FrameSink for RunRecorder<W> {
     fn frame(&mut self, r: &LoopFrame<'_>) {
         if r.play != PlayState::Running {
-            self.event(r.now_us, &RunEvent::held(r.play, &r.tick.wheels));
+            self.event(r.now_us, &RunEvent::held(&format!("{:?}", r.play), &r.tick.wheels));
         }
         let out = TeamOutput { formation: r.tick.formation, wheels: *r.sent, decision: r.tick.decision };
         let mut team = team_record(self.color, r.side, *r.info, &out, r.seq);
