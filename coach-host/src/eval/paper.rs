@@ -41,6 +41,9 @@ const fn row(
 
 /// Matches behind each of the paper's rows.
 pub const PAPER_MATCHES: u32 = 30;
+/// Length of one of the paper's evaluation games, seconds: most likely 300 (its environment ends an
+/// episode at 5 × 60 × 1000 ms, and the FIRASim of its time ended a game at 300 s).
+pub const PAPER_GAME_SECS: f64 = 300.0;
 
 /// The paper's results, Table I then Table II.
 pub const PAPER_RESULTS: [PaperRow; 8] = [

@@ -9,8 +9,8 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 
-use super::paper::{PAPER_MATCHES, PaperRow, paper_rows};
-use super::targets::{BALL_COACH_WIN_LOSS, Target, Verdict};
+use super::paper::{PAPER_GAME_SECS, PAPER_MATCHES, PaperRow, paper_rows};
+use super::targets::{BALL_COACH_WIN_LOSS, STANDARD_ERRORS, Target, Verdict, standard_error};
 use super::{MatchOutcome, OpponentSummary, top_formations_text, win_loss_text};
 use crate::eval::card::{RunFacts, training_facts};
 
@@ -76,11 +76,13 @@ fn link(path: &Path) -> String {
 }
 
 fn verdict(s: &OpponentSummary) -> Option<Verdict> {
-    Target::for_opponent(&s.opponent)?.check(s.team_mean - s.opp_mean, Some((s.wins, s.losses)))
+    let se = standard_error(s.team_std, s.opp_std, s.matches);
+    Target::for_opponent(&s.opponent)?.check(s.team_mean - s.opp_mean, se, Some((s.wins, s.losses)))
 }
 
 fn paper_verdict(r: &PaperRow) -> Option<Verdict> {
-    Target::for_opponent(r.opponent)?.check(r.team.0 - r.opp.0, r.won_lost)
+    let se = standard_error(r.team.1, r.opp.1, PAPER_MATCHES);
+    Target::for_opponent(r.opponent)?.check(r.team.0 - r.opp.0, se, r.won_lost)
 }
 
 fn top_text(outcomes: &[MatchOutcome], count: usize) -> String {
@@ -88,9 +90,14 @@ fn top_text(outcomes: &[MatchOutcome], count: usize) -> String {
     if top.is_empty() { "—".to_string() } else { top }
 }
 
-fn our_row(name: &str, s: &OpponentSummary, outcomes: &[MatchOutcome]) -> String {
+/// Goals of both teams per 300 s of a match `match_secs` long.
+fn goals_per_300s(team: f64, opp: f64, match_secs: f64) -> String {
+    format!("{:.2}", (team + opp) * 300.0 / match_secs.max(1e-9))
+}
+
+fn our_row(name: &str, s: &OpponentSummary, outcomes: &[MatchOutcome], half_secs: f32) -> String {
     format!(
-        "| {} | **{name}**, {} matches | {:.2} ({:.2}) × {:.2} ({:.2}) | {}–{}–{} | {} | {:.2} | {} | {} |",
+        "| {} | **{name}**, {} matches | {:.2} ({:.2}) × {:.2} ({:.2}) | {}–{}–{} | {} | {:.2} | {} | {} | {} |",
         s.opponent,
         s.matches,
         s.team_mean,
@@ -104,6 +111,7 @@ fn our_row(name: &str, s: &OpponentSummary, outcomes: &[MatchOutcome]) -> String
         s.penalties_mean,
         top_text(outcomes, 3),
         verdict(s).map_or_else(|| "—".to_string(), |v| v.to_string()),
+        goals_per_300s(s.team_mean, s.opp_mean, 2.0 * f64::from(half_secs)),
     )
 }
 
@@ -113,7 +121,7 @@ fn paper_row(r: &PaperRow) -> String {
         None => ("—".to_string(), "—".to_string()),
     };
     format!(
-        "| | paper {}, FIRASim, v {} | {:.2} ({:.2}) × {:.2} ({:.2}) | {wdl} | {wl} | — | — | {} |",
+        "| | paper {}, FIRASim, v {} | {:.2} ({:.2}) × {:.2} ({:.2}) | {wdl} | {wl} | — | — | {} | {} |",
         r.algorithm,
         r.paper_opponent,
         r.team.0,
@@ -121,6 +129,7 @@ fn paper_row(r: &PaperRow) -> String {
         r.opp.0,
         r.opp.1,
         paper_verdict(r).map_or_else(|| "—".to_string(), |v| v.to_string()),
+        goals_per_300s(r.team.0, r.opp.0, PAPER_GAME_SECS),
     )
 }
 
@@ -156,9 +165,15 @@ fn intro(out: &mut String, input: &ReportInput<'_>) {
 
 fn targets_section(out: &mut String, input: &ReportInput<'_>) {
     let _ = writeln!(out, "## Targets\n");
-    let _ =
-        writeln!(out, "Issue #7 asks each model for a mean goal difference above 0 against every fixed formation and");
-    let _ = writeln!(out, "a win/loss ratio of at least {BALL_COACH_WIN_LOSS:.1} against the ball-position coach.\n");
+    let _ = writeln!(
+        out,
+        "Issue #15 asks each model to beat every fixed formation on mean goals by at least {STANDARD_ERRORS} standard"
+    );
+    let _ = writeln!(
+        out,
+        "errors of the difference (SE = √((s_team² + s_opponent²) / n)), and the ball-position coach with a win/loss"
+    );
+    let _ = writeln!(out, "ratio of at least {BALL_COACH_WIN_LOSS:.1}.\n");
     let Some(first) = input.models.first() else { return };
     let opponents: Vec<&str> = first.results.iter().map(|(s, _)| s.opponent.as_str()).collect();
     let _ = writeln!(out, "| model | {} | targets met |", opponents.join(" | "));
@@ -190,7 +205,7 @@ fn figures_list(out: &mut String, figures: &[FigureFiles]) {
     }
 }
 
-fn model_section(out: &mut String, m: &ModelReport<'_>) {
+fn model_section(out: &mut String, m: &ModelReport<'_>, half_secs: f32) {
     let algorithm = m.algorithm();
     let _ = writeln!(out, "## {}: `{}`\n", m.name, m.policy);
     let _ = writeln!(
@@ -198,13 +213,20 @@ fn model_section(out: &mut String, m: &ModelReport<'_>) {
         "Goals a match, mean (std), {} × opponent; W–D–L and W/L from {}'s side; penalties committed by",
         m.name, m.name
     );
-    let _ = writeln!(out, "{} per match; its three most played formations (share of its frames).\n", m.name);
-    let _ =
-        writeln!(out, "| opponent | who | team × opponent | W–D–L | W/L | penalties/match | top formations | target |");
-    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        out,
+        "{} per match; its three most played formations (share of its frames); goals of both teams per 300 s of",
+        m.name
+    );
+    let _ = writeln!(out, "match, to compare our 2 × {half_secs} s matches with the paper's 300 s games.\n");
+    let _ = writeln!(
+        out,
+        "| opponent | who | team × opponent | W–D–L | W/L | penalties/match | top formations | target | goals per 300 s |"
+    );
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|");
     let known = algorithm.as_deref().filter(|a| paper_rows("balanced").iter().any(|r| r.algorithm == *a));
     for (s, outcomes) in m.results {
-        let _ = writeln!(out, "{}", our_row(m.name, s, outcomes));
+        let _ = writeln!(out, "{}", our_row(m.name, s, outcomes, half_secs));
         for r in paper_rows(&s.opponent).into_iter().filter(|r| known.is_none_or(|a| r.algorithm == a)) {
             let _ = writeln!(out, "{}", paper_row(r));
         }
@@ -236,7 +258,7 @@ pub fn render(input: &ReportInput<'_>) -> String {
     intro(&mut out, input);
     targets_section(&mut out, input);
     for m in input.models {
-        model_section(&mut out, m);
+        model_section(&mut out, m, input.run.half_secs);
     }
     if input.figures.iter().any(|(_, files)| !files.is_empty()) {
         let _ = writeln!(out, "## Figures of the whole run\n");
@@ -313,12 +335,12 @@ mod tests {
             "`cargo run --release -p coach-host -- eval --policy onnx:models/ddqn.onnx,formation:DAA --report`",
             "- seeds: 40..=42 against each opponent, the same for every policy",
             "| model | balanced | ball-coach | formation:DDA | targets met |",
-            "| ddqn | +0.00, **not met** | W/L 1.00, **not met** | +0.00, **not met** | 0 of 3 |",
+            "| ddqn | +0.00 (SE 0.94), **not met** | W/L 1.00, **not met** | +0.00 (SE 0.94), **not met** | 0 of 3 |",
             "## ddqn: `onnx:models/ddqn.onnx`",
-            "| balanced | **ddqn**, 3 matches | 1.33 (1.53) × 1.33 (0.58) | 1–1–1 | 1.00 | 1.00 | ADA 100% | goal difference +0.00 ≤ 0: **not met** |",
-            "| | paper DDQN, FIRASim, v balanced (GDA) | 4.27 (1.52) × 1.82 (1.44) | — | — | — | — | goal difference +2.45 > 0: met |",
+            "| balanced | **ddqn**, 3 matches | 1.33 (1.53) × 1.33 (0.58) | 1–1–1 | 1.00 | 1.00 | ADA 100% | goal difference +0.00 ≤ 2 SE (0.94): **not met** | 80.00 |",
+            "| | paper DDQN, FIRASim, v balanced (GDA) | 4.27 (1.52) × 1.82 (1.44) | — | — | — | — | goal difference +2.45 > 2 SE (0.38): met | 6.09 |",
             "| ball-coach | **formation-DAA**, 3 matches |",
-            "| | paper DDPG, FIRASim, v LARC 2019 5th place | 3.38 (1.40) × 2.48 (1.27) | 14–9–7 | 2.00 | — | — | W/L 2.00 ≥ 2.00: met |",
+            "| | paper DDPG, FIRASim, v LARC 2019 5th place | 3.38 (1.40) × 2.48 (1.27) | 14–9–7 | 2.00 | — | — | W/L 2.00 < 3.00: **not met** | 5.86 |",
             "![Action distribution](action%20distribution-ddqn.png)",
             "- episodes: 2000",
             "- command: `coach train ddqn`",
@@ -336,11 +358,11 @@ mod tests {
     #[test]
     fn a_row_without_wins_or_losses_has_no_win_loss_ratio() {
         let drawn = [outcome(1, 1, 0), outcome(0, 0, 0)];
-        let row = our_row("m", &summarize("ball-coach", &drawn), &drawn);
+        let row = our_row("m", &summarize("ball-coach", &drawn), &drawn, 300.0);
         assert!(row.contains("| 0–2–0 | — |"), "{row}");
         assert!(row.contains("**not met**"), "no win is no ratio of two: {row}");
         let won = [outcome(2, 1, 0)];
-        assert!(our_row("m", &summarize("ball-coach", &won), &won).contains("| 1–0–0 | ∞ |"));
+        assert!(our_row("m", &summarize("ball-coach", &won), &won, 300.0).contains("| 1–0–0 | ∞ |"));
     }
 
     #[test]
