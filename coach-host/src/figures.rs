@@ -15,6 +15,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use plotters::coord::Shift;
+use plotters::coord::cartesian::Cartesian2d;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use crate::outcome::{MatchOutcome, top_formations};
@@ -24,6 +26,24 @@ mod training_log;
 
 pub use diagnostics::{DIAGNOSTICS_SIZE, has_diagnostics, training_diagnostics};
 pub use training_log::{EpisodeEntry, MOVING_AVERAGE_WINDOW, TermsEntry, moving_average, parse_log, read_log};
+
+/// The charts of these figures: f64 on both axes.
+type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The boxed legend of a chart's labelled series, at `position`.
+fn draw_legend<'a, DB: DrawingBackend + 'a>(chart: &mut Chart<'a, DB>, position: SeriesLabelPosition) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    chart
+        .configure_series_labels()
+        .position(position)
+        .label_font((FONT, 13))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.5))
+        .draw()?;
+    Ok(())
+}
 
 /// Size in pixels of the one-panel figures.
 pub const FIGURE_SIZE: (u32, u32) = (800, 500);
@@ -154,14 +174,7 @@ impl Curves<'_> {
         if !legend {
             return Ok(());
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .label_font((FONT, 13))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK.mix(0.5))
-            .draw()?;
-        Ok(())
+        draw_legend(&mut chart, SeriesLabelPosition::LowerRight)
     }
 }
 
@@ -330,14 +343,7 @@ impl Figure for PenaltiesGoals<'_> {
                 .label(format!("v {name} ({} matches)", outcomes.len()))
                 .legend(move |(x, y)| Circle::new((x + 10, y), 4, style));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .label_font((FONT, 13))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK.mix(0.5))
-            .draw()?;
-        Ok(())
+        draw_legend(&mut chart, SeriesLabelPosition::UpperRight)
     }
 }
 

@@ -10,7 +10,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::training_log::{EpisodeEntry, MOVING_AVERAGE_WINDOW, moving_average};
-use super::{FONT, Figure, colour, padded_range, write_figure};
+use super::{FONT, Figure, colour, draw_legend, padded_range, write_figure};
 
 /// Size in pixels of the diagnostics (three panels, one above the other).
 pub const DIAGNOSTICS_SIZE: (u32, u32) = (800, 900);
@@ -73,16 +73,10 @@ impl Diagnostics<'_> {
                 .label(*label)
                 .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.stroke_width(2)));
         }
-        if !curves.is_empty() {
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .label_font((FONT, 13))
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK.mix(0.5))
-                .draw()?;
+        if curves.is_empty() {
+            return Ok(());
         }
-        Ok(())
+        draw_legend(&mut chart, SeriesLabelPosition::UpperRight)
     }
 }
 

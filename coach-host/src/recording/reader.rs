@@ -88,34 +88,19 @@ struct Lookahead<R> {
     ended: bool,
 }
 
-/// Bytes asked of the input at a time.
-const READ_CHUNK: usize = 64 * 1024;
-
 impl<R: Read> Lookahead<R> {
-    /// The next `n` bytes from the current position (fewer only where the input ends).
+    /// The next `n` bytes from the current position (fewer only where the input ends). Reads
+    /// exactly what is missing, so it never waits on a live stream for bytes it does not need.
     fn peek(&mut self, n: usize) -> io::Result<&[u8]> {
-        while self.buf.len() - self.start < n && !self.ended {
+        let available = self.buf.len() - self.start;
+        if available < n && !self.ended {
             if self.start > 0 {
                 self.buf.drain(..self.start);
                 self.start = 0;
             }
-            let have = self.buf.len();
-            self.buf.resize(have + (n - have).max(READ_CHUNK), 0);
-            let got = loop {
-                match self.input.read(self.buf.get_mut(have..).unwrap_or_default()) {
-                    Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
-                    other => break other,
-                }
-            };
-            let got = match got {
-                Ok(k) => k,
-                Err(e) => {
-                    self.buf.truncate(have);
-                    return Err(e);
-                }
-            };
-            self.buf.truncate(have + got);
-            self.ended = got == 0;
+            let need = n - available;
+            let got = (&mut self.input).take(need as u64).read_to_end(&mut self.buf)?;
+            self.ended = got < need;
         }
         let end = self.buf.len().min(self.start.saturating_add(n));
         Ok(self.buf.get(self.start..end).unwrap_or_default())
