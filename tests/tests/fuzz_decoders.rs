@@ -84,21 +84,22 @@ fn radio_frames_are_decoded_only_from_their_one_encoding() {
         seeds.push(without_delimiter(reply.encode_vec()));
     }
     for seed in &seeds {
-        assert!(wire::decode_command(seed).is_ok() || wire::decode_reply(seed).is_ok());
+        let again = match (wire::decode_command(seed), wire::decode_reply(seed)) {
+            (Ok(frame), _) => without_delimiter(frame.encode_vec()),
+            (_, Ok(frame)) => without_delimiter(frame.encode_vec()),
+            _ => panic!("an intact frame is refused: {seed:02x?}"),
+        };
+        assert_eq!(&again, seed);
     }
-    let mut accepted = 0usize;
     for _ in 0..inputs() {
         let bytes = input(&mut rng, &seeds, 40);
         if let Ok(frame) = wire::decode_command(&bytes) {
             assert_eq!(without_delimiter(frame.encode_vec()), bytes, "a command frame with a second encoding");
-            accepted += 1;
         }
         if let Ok(frame) = wire::decode_reply(&bytes) {
             assert_eq!(without_delimiter(frame.encode_vec()), bytes, "a reply frame with a second encoding");
-            accepted += 1;
         }
     }
-    assert!(accepted > 0, "some damage leaves a frame intact (a splice of the same bytes)");
 }
 
 #[test]
@@ -110,9 +111,11 @@ fn the_base_station_applies_only_whole_frames_and_answers_with_valid_replies() {
     let mut station = BaseStation::new(StationConfig::default());
     let mut now_us = 0u64;
     let mut replies = 0u64;
-    for _ in 0..inputs() {
-        let bytes = input(&mut rng, &seeds, 48);
-        now_us += rng.random_range(0..20_000);
+    let mut clock = Pcg64Mcg::seed_from_u64(20);
+    // The intact frames first, then damaged and random bytes.
+    let damaged = std::iter::repeat_with(|| input(&mut rng, &seeds, 48)).take(inputs());
+    for bytes in seeds.clone().into_iter().chain(damaged) {
+        now_us += clock.random_range(0..20_000);
         station.receive(now_us, &bytes, &mut |reply: &[u8]| {
             let (last, body) = reply.split_last().expect("a reply is never empty");
             assert_eq!(*last, 0, "a reply ends with its delimiter");
@@ -126,7 +129,8 @@ fn the_base_station_applies_only_whole_frames_and_answers_with_valid_replies() {
     }
     let stats = station.stats();
     assert_eq!(u64::from(stats.frames_applied), replies, "one reply for each frame applied");
-    assert!(stats.frames_applied > 0 && stats.rejected() > 0, "{stats:?}");
+    assert!(stats.frames_applied >= 64, "every intact frame applied: {stats:?}");
+    assert!(inputs() < 100 || stats.rejected() > 0, "damaged frames are refused: {stats:?}");
 }
 
 #[test]
@@ -143,18 +147,19 @@ fn model_blobs_open_only_when_whole_and_then_run() {
         .collect();
     let obs: Observation = std::array::from_fn(|i| ((i % 7) as f32 - 3.0) / 3.0);
     let mut buffer = vec![0.0f32; 4096];
-    let mut opened = 0usize;
+    for seed in &seeds {
+        let mut net = Mlp::open(seed, &mut buffer).expect("an intact blob opens");
+        assert!(net.decide(&obs).is_ok());
+    }
     for _ in 0..inputs() {
         let blob = input(&mut rng, &seeds, 256);
         if let Ok(mut net) = Mlp::open(&blob, &mut buffer) {
-            opened += 1;
             match net.decide(&obs) {
                 Ok(d) => assert!(Formation::from_index(d.formation.index()).is_some()),
                 Err(e) => assert!(!e.to_string().is_empty()),
             }
         }
     }
-    assert!(opened > 0, "some damaged seeds are still whole");
 }
 
 fn recording_seed(frames: u64) -> Vec<u8> {
@@ -171,7 +176,8 @@ fn recording_seed(frames: u64) -> Vec<u8> {
 fn recordings_read_back_at_most_their_frames_and_always_end() {
     let mut rng = Pcg64Mcg::seed_from_u64(4);
     let seeds = vec![recording_seed(1), recording_seed(6)];
-    let mut read = 0u64;
+    let (_, whole, _) = Recording::from_reader(&seeds[1][..]).unwrap().read_all().unwrap();
+    assert_eq!(whole.len(), 6, "an intact recording reads whole");
     for _ in 0..inputs() {
         let bytes = input(&mut rng, &seeds, 96);
         let Ok(recording) = Recording::from_reader(&bytes[..]) else { continue };
@@ -181,9 +187,7 @@ fn recordings_read_back_at_most_their_frames_and_always_end() {
             assert!(f.frame < 6 && f.time_us == f.frame * 16_667 && f.teams.is_empty(), "{f:?}");
         }
         assert!(damage.skipped_bytes <= bytes.len() as u64);
-        read += frames.len() as u64;
     }
-    assert!(read > 0);
 }
 
 fn robot(rng: &mut Pcg64Mcg, id: u32) -> Robot {
@@ -210,14 +214,17 @@ fn firasim_datagrams_never_panic_and_re_encode_to_the_same_value() {
         let cmd = Command { id: step % 3, yellowteam: step % 2 == 0, wheel_left: 3.0, wheel_right: -2.0 };
         seeds.push(Packet { cmd: Some(Commands { robot_commands: vec![cmd] }), replace: None }.encode_to_vec());
     }
+    let mut fresh = VisionDecoder::new();
+    for seed in seeds.iter().step_by(2) {
+        let frame = fresh.decode(seed).expect("an intact vision datagram decodes");
+        fresh.accept(frame.step);
+    }
     let mut vision = VisionDecoder::new();
-    let mut frames = 0usize;
     for _ in 0..inputs() {
         let bytes = input(&mut rng, &seeds, 200);
         if let Ok(frame) = vision.decode(&bytes) {
             assert!(frame.raw.yellow.len() <= 8 && frame.raw.blue.len() <= 8);
             vision.accept(frame.step);
-            frames += 1;
         }
         // Compared as bytes: a NaN read from the wire is not equal to itself.
         if let Ok(env) = Environment::decode(bytes.as_slice()) {
@@ -231,7 +238,6 @@ fn firasim_datagrams_never_panic_and_re_encode_to_the_same_value() {
             assert_eq!(again.encode_to_vec(), once);
         }
     }
-    assert!(frames > 0);
 }
 
 #[test]
@@ -262,15 +268,15 @@ fn vssreferee_calls_never_panic_and_re_encode_to_the_same_call() {
             .encode_to_vec()
         })
         .collect();
-    let mut calls = 0usize;
+    for seed in &seeds {
+        RefereeCall::decode(seed).expect("an intact referee call decodes");
+    }
     for _ in 0..inputs() {
         let bytes = input(&mut rng, &seeds, 64);
         if let Ok(call) = RefereeCall::decode(&bytes) {
             let again = RefereeCall::decode(&call.to_message().encode_to_vec()).expect("a call's own message decodes");
             assert_eq!((again.kind, again.half), (call.kind, call.half));
             assert!(again.timestamp == call.timestamp || (again.timestamp.is_nan() && call.timestamp.is_nan()));
-            calls += 1;
         }
     }
-    assert!(calls > 0);
 }
