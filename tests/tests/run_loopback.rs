@@ -40,12 +40,16 @@ impl Harness {
     }
 
     fn start_with(swap_at_half: bool) -> Harness {
+        Harness::start_with_settings(|s| s.swap_at_half = swap_at_half)
+    }
+
+    fn start_with_settings(adjust: impl FnOnce(&mut RunSettings)) -> Harness {
         let commands = UdpSocket::bind("127.0.0.1:0").unwrap();
         commands.set_read_timeout(Some(Duration::from_secs(3))).unwrap();
         let placements = UdpSocket::bind("127.0.0.1:0").unwrap();
         placements.set_read_timeout(Some(Duration::from_secs(3))).unwrap();
         let SocketAddr::V4(placement_addr) = placements.local_addr().unwrap() else { unreachable!() };
-        let settings = RunSettings {
+        let mut settings = RunSettings {
             team: TeamColor::Yellow,
             first_half_side: Side::Left,
             vision: "127.0.0.1:0".parse().unwrap(),
@@ -53,10 +57,12 @@ impl Harness {
             referee: Some("127.0.0.1:0".parse().unwrap()),
             placements: placement_addr,
             half_secs: 300.0,
-            swap_at_half,
+            swap_at_half: false,
+            side_from_referee: true,
             duration: Some(Duration::from_secs(60)),
             status_every: None,
         };
+        adjust(&mut settings);
         let output = FiraSimOutput::new(commands.local_addr().unwrap(), TeamColor::Yellow).unwrap();
         let mut runner =
             Runner::bind(settings, TeamSpec::Fixed(Formation::BALANCED).build(), Box::new(output)).unwrap();
@@ -75,6 +81,15 @@ impl Harness {
 
     fn send_vision(&self, bytes: &[u8]) {
         self.tx.send_to(bytes, self.vision).unwrap();
+    }
+
+    /// Sends a frame with the ball resting at `(x, y)` (absolute).
+    fn send_frame_with_ball(&mut self, x: f64, y: f64) {
+        let mut env = self.next_frame();
+        if let Some(ball) = env.frame.as_mut().and_then(|f| f.ball.as_mut()) {
+            (ball.x, ball.y, ball.vx, ball.vy) = (x, y, 0.0, 0.0);
+        }
+        self.send_vision(&env.encode_to_vec());
     }
 
     fn send_frame(&mut self) -> Instant {
@@ -217,6 +232,61 @@ fn sides_stay_in_the_second_half_unless_told_to_swap_as_vssreferee_never_swaps()
     h.call(CallKind::Restart(kickoff), Half::SecondHalf);
     assert_placed(&recv_placement(&h), Situation::KickOff, false, Side::Left);
     h.finish();
+}
+
+#[test]
+fn a_goal_kick_ball_placed_in_the_other_half_changes_our_side_and_the_placement_follows() {
+    let mut h = Harness::start();
+    h.play_until_moving();
+    let goal_kick = Restart { kind: RestartKind::GoalKick, kicker: Some(TeamColor::Yellow) };
+    h.call(CallKind::Restart(goal_kick), Half::FirstHalf);
+    assert_placed(&recv_placement(&h), Situation::GoalKick, true, Side::Left);
+    h.call(CallKind::Stop, Half::FirstHalf);
+    // VSSReferee put our goal kick's ball in the right-hand goal area: we defend the right.
+    for _ in 0..3 {
+        h.send_frame_with_ball(0.60, -0.3535);
+    }
+    assert_placed(&recv_placement(&h), Situation::GoalKick, true, Side::Right);
+    let kickoff = Restart { kind: RestartKind::KickOff, kicker: Some(TeamColor::Blue) };
+    h.call(CallKind::Restart(kickoff), Half::FirstHalf);
+    assert_placed(&recv_placement(&h), Situation::KickOff, false, Side::Right);
+    let (stats, _) = h.finish();
+    assert_eq!((stats.side_changes, stats.placements), (1, 3));
+}
+
+#[test]
+fn a_penalty_ball_on_the_spot_we_expect_changes_nothing() {
+    let mut h = Harness::start();
+    h.play_until_moving();
+    let penalty = Restart { kind: RestartKind::PenaltyKick, kicker: Some(TeamColor::Blue) };
+    h.call(CallKind::Restart(penalty), Half::FirstHalf);
+    assert_placed(&recv_placement(&h), Situation::PenaltyKick, false, Side::Left);
+    // Blue kicks at our goal (left): the ball on the mark in front of it.
+    for _ in 0..5 {
+        h.send_frame_with_ball(-0.375, 0.0);
+    }
+    let kickoff = Restart { kind: RestartKind::KickOff, kicker: Some(TeamColor::Yellow) };
+    h.call(CallKind::Restart(kickoff), Half::FirstHalf);
+    assert_placed(&recv_placement(&h), Situation::KickOff, true, Side::Left);
+    let (stats, _) = h.finish();
+    assert_eq!((stats.side_changes, stats.placements), (0, 2));
+}
+
+#[test]
+fn keep_side_ignores_the_ball_placement() {
+    let mut h = Harness::start_with_settings(|s| s.side_from_referee = false);
+    h.play_until_moving();
+    let goal_kick = Restart { kind: RestartKind::GoalKick, kicker: Some(TeamColor::Yellow) };
+    h.call(CallKind::Restart(goal_kick), Half::FirstHalf);
+    assert_placed(&recv_placement(&h), Situation::GoalKick, true, Side::Left);
+    for _ in 0..5 {
+        h.send_frame_with_ball(0.60, 0.3535);
+    }
+    let kickoff = Restart { kind: RestartKind::KickOff, kicker: Some(TeamColor::Blue) };
+    h.call(CallKind::Restart(kickoff), Half::FirstHalf);
+    assert_placed(&recv_placement(&h), Situation::KickOff, false, Side::Left);
+    let (stats, _) = h.finish();
+    assert_eq!(stats.side_changes, 0);
 }
 
 #[test]

@@ -60,6 +60,7 @@ impl Session {
             placements: placement_addr,
             half_secs: 300.0,
             swap_at_half: true,
+            side_from_referee: true,
             duration: Some(Duration::from_secs(60)),
             status_every: None,
         };
@@ -95,6 +96,21 @@ impl Session {
             .filter(|_| {
                 self.step += 1;
                 self.tx.send_to(&fake_environment(self.step).encode_to_vec(), self.vision).unwrap();
+                self.recv_command()
+            })
+            .count()
+    }
+
+    /// Sends `n` frames with the ball resting at `(x, y)` (absolute); returns how many moved a robot.
+    fn frames_with_ball(&mut self, n: usize, x: f64, y: f64) -> usize {
+        (0..n)
+            .filter(|_| {
+                self.step += 1;
+                let mut env = fake_environment(self.step);
+                if let Some(ball) = env.frame.as_mut().and_then(|f| f.ball.as_mut()) {
+                    (ball.x, ball.y, ball.vx, ball.vy) = (x, y, 0.0, 0.0);
+                }
+                self.tx.send_to(&env.encode_to_vec(), self.vision).unwrap();
                 self.recv_command()
             })
             .count()
@@ -212,6 +228,35 @@ fn a_halt_a_change_of_sides_and_a_restart_still_replay_identically() {
         }
         other => panic!("a changed held command must be found: {other:?}"),
     }
+}
+
+#[test]
+fn a_change_of_sides_shown_by_the_referee_ball_placement_replays_identically() {
+    let path = scratch("side-shown.rec");
+    let mut session = Session::start(&path);
+    assert!(session.frames(70) > 0);
+    let penalty = Restart { kind: RestartKind::PenaltyKick, kicker: Some(TeamColor::Yellow) };
+    session.call(CallKind::Restart(penalty), Half::FirstHalf);
+    // Our penalty's ball on the mark in front of the left goal: we attack it, so we defend the right.
+    assert_eq!(session.frames_with_ball(10, -0.375, 0.0), 0, "frames while placing give stops");
+    session.call(CallKind::GameOn, Half::FirstHalf);
+    assert!(session.frames(70) > 0, "play resumes");
+    let stats = session.finish();
+    assert_eq!(stats.side_changes, 1);
+
+    let (_, frames, _) = Recording::open(&path).unwrap().read_all().unwrap();
+    let shown = events(&frames[72]);
+    assert!(
+        matches!(
+            &shown[..],
+            [RunEvent::SideShown { side: Side::Right, we_kick: true, placement: Some(_), .. }, RunEvent::Held { .. }]
+        ),
+        "{shown:?}"
+    );
+    assert_eq!((frames[71].teams[0].side, frames[72].teams[0].side), (Side::Left, Side::Right));
+    assert!(frames[72].teams[0].decision.is_some(), "the coach started over at the change");
+    let summary = identical(&path);
+    assert_eq!((summary.answers, summary.resets, summary.unchecked_placements), (150, 1, 2));
 }
 
 /// Offsets of the end of every record after the preamble: the header's first.

@@ -12,7 +12,8 @@
 //! A live recording ([`Clock::Wall`], `coach run --record`) is replayed the same way, and its
 //! events ([`RunEvent`]) say what the loop did that the coach did not see:
 //!
-//! - a referee call that changed sides reset the coach: the replay resets it there;
+//! - a referee call, or a referee's ball placement, that changed sides reset the coach: the
+//!   replay resets it there;
 //! - a stop sent between frames took a sequence number: its bytes are rebuilt and compared, and
 //!   the replay numbers on after it;
 //! - a frame in which the referee held play sent stops: the replay checks the stops were sent and
@@ -229,6 +230,11 @@ impl Replayer {
                     self.reset();
                     summary.resets += 1;
                 }
+                summary.unchecked_placements += u64::from(placement.is_some());
+            }
+            RunEvent::SideShown { placement, .. } => {
+                self.reset();
+                summary.resets += 1;
                 summary.unchecked_placements += u64::from(placement.is_some());
             }
             RunEvent::Stop { seq, flags, radio, .. } => {

@@ -1,6 +1,6 @@
 //! The events a live run (`coach run --record`) writes beside its frames, one JSON object each:
-//! the referee calls it obeyed, the stops it sent between frames, and the frames in which the
-//! referee held play. They belong to the recording format: `coach run` writes them and
+//! the referee calls it obeyed, the changes of side the referee's ball placements showed, the
+//! stops it sent between frames, and the frames in which the referee held play. They belong to the recording format: `coach run` writes them and
 //! `coach replay --check` reads them.
 
 use coach_core::field::Side;
@@ -33,6 +33,19 @@ pub enum RunEvent {
         /// Whether it changed sides and so reset the coach.
         reset: bool,
         /// For a restart, the placement sent: (x, y, heading) of robots 0, 1, 2, team frame.
+        placement: Option<[[f32; 3]; ROBOTS_PER_TEAM]>,
+    },
+    /// The referee's ball placement for a goal kick or a penalty showed we defend the other
+    /// side: from this frame on we do, and the coach started over.
+    SideShown {
+        /// The side we defend from this frame on.
+        side: Side,
+        /// The restart whose ball showed it: `GoalKick` or `PenaltyKick`.
+        situation: String,
+        /// Whether we kick in it.
+        we_kick: bool,
+        /// The placement re-sent for the new side, if play had not resumed: (x, y, heading) of
+        /// robots 0, 1, 2, team frame.
         placement: Option<[[f32; 3]; ROBOTS_PER_TEAM]>,
     },
     /// A stop command sent between frames.

@@ -112,6 +112,7 @@ pub fn measure(args: &RunBenchArgs) -> Result<(TeamSpec, Latency, Latency)> {
         placements: crate::net::socket::VSSREF_PLACEMENTS,
         half_secs: 300.0,
         swap_at_half: false,
+        side_from_referee: true,
         duration: Some(Duration::from_secs(600)),
         status_every: None,
     };

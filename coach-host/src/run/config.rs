@@ -1,8 +1,8 @@
 //! `coach run`'s settings: command-line flags over a TOML file over defaults.
 //!
 //! Every flag has a key of the same name in the file (`vision`, `iface`, `commands`, `radio`,
-//! `policy`, `team`, `side`, `referee`, `placements`, `duration`, `half-secs`, `record`, `view`,
-//! `port`); a flag
+//! `policy`, `team`, `side`, `swap-at-half`, `keep-side`, `referee`, `placements`, `duration`,
+//! `half-secs`, `record`, `view`, `port`); a flag
 //! given on the command line wins over the file (a relative `record` path is taken from the
 //! working directory). Unknown keys, bad addresses, a bad team or policy are
 //! [`UsageError`]s, which the command reports with exit code 2.
@@ -59,6 +59,10 @@ pub struct RunArgs {
     /// without this the side stays the same all match.
     #[arg(long)]
     pub swap_at_half: bool,
+    /// Keep our side whatever the referee's ball placements show. Without this, a goal kick's or
+    /// a penalty's ball on its spot in the other half than we expect changes our side.
+    #[arg(long)]
+    pub keep_side: bool,
     /// Referee calls: vssref (224.5.23.2:10003) or vssref://ADDR:PORT.
     #[arg(long)]
     pub referee: Option<String>,
@@ -109,6 +113,8 @@ pub struct FileConfig {
     pub side: Option<String>,
     /// See [`RunArgs::swap_at_half`].
     pub swap_at_half: Option<bool>,
+    /// See [`RunArgs::keep_side`].
+    pub keep_side: Option<bool>,
     /// See [`RunArgs::referee`].
     pub referee: Option<String>,
     /// See [`RunArgs::placements`].
@@ -248,6 +254,7 @@ pub fn resolve(args: &RunArgs) -> Result<RunPlan, UsageError> {
         placements,
         half_secs,
         swap_at_half: args.swap_at_half || file.swap_at_half == Some(true),
+        side_from_referee: !(args.keep_side || file.keep_side == Some(true)),
         duration,
         status_every: (!args.quiet).then_some(Duration::from_secs(1)),
     };

@@ -6,6 +6,7 @@
 //! |---|---|
 //! | [`config`] | flags over a TOML file over defaults |
 //! | [`runner`] | the loop: sockets, safety, referee, placements, the recorder's hook |
+//! | [`side_witness`] | our side, as the referee's ball placements for goal kicks and penalties show it |
 //! | [`status`] | the live status line |
 //! | [`radio_output`] | the serial radio as a command output |
 //! | [`record`] | `--record FILE`: the loop's frames, calls and commands as a recording |
@@ -21,6 +22,7 @@ pub mod match_clock;
 pub mod radio_output;
 pub mod record;
 pub mod runner;
+pub mod side_witness;
 pub mod status;
 pub mod view;
 
@@ -141,12 +143,13 @@ pub fn command(args: &RunArgs) -> Result<()> {
         eprintln!("recorded {} records ({} bytes) to {}", status.records, status.bytes, path.display());
     }
     eprintln!(
-        "coach run: {} frames, {} skipped, {} referee calls, {} placements, {} vision losses",
+        "coach run: {} frames, {} skipped, {} referee calls, {} placements, {} vision losses, {} changes of side shown by the referee",
         stats.frames,
         stats.skipped.total(),
         stats.referee_calls,
         stats.placements,
-        stats.vision_losses
+        stats.vision_losses,
+        stats.side_changes
     );
     if let Some(viewer) = viewer.as_mut() {
         viewer.finish();

@@ -18,6 +18,8 @@
 //!
 //! - `referee`: a call obeyed (HALT, STOP, GAME_ON, a restart with the placement sent), and
 //!   whether it changed sides, which resets the coach: the check resets its coach there too;
+//! - `side_shown`: the referee's ball placement changed our side in this frame, which resets
+//!   the coach before it answers the frame: the check resets there too;
 //! - `stop`: a stop command sent between frames (a referee call, vision lost, the exit), with its
 //!   sequence number and radio bytes: the check rebuilds those bytes and numbers on after them;
 //! - `held`: the referee held play in this frame, so the commands sent were stops; the record
@@ -36,7 +38,7 @@ use coach_core::world::{RawFrame, TeamColor};
 use tracing::warn;
 
 use super::radio_output::{SentFrame, SentLog};
-use super::runner::{CallApplied, FrameSink, LoopFrame, PlayState, StopCause, StopSent};
+use super::runner::{CallApplied, FrameSink, LoopFrame, PlayState, SideChanged, StopCause, StopSent};
 use crate::net::referee::{CallKind, RestartKind};
 use crate::recording::{
     Clock, FrameRecord, Header, ModelFingerprint, RecordingError, RecordingWriter, RefereeEventRecord, TeamHeader,
@@ -217,6 +219,16 @@ impl<W: Write + Send> FrameSink for RunRecorder<W> {
 
     fn call(&mut self, call: &CallApplied<'_>) {
         self.event(call.now_us, &call_event(call));
+    }
+
+    fn side_changed(&mut self, change: &SideChanged<'_>) {
+        let event = RunEvent::SideShown {
+            side: change.shown.side,
+            situation: format!("{:?}", change.shown.situation),
+            we_kick: change.shown.we_kick,
+            placement: change.placement.map(|p| p.robots.map(|r| [r.pos.x, r.pos.y, r.heading])),
+        };
+        self.event(change.now_us, &event);
     }
 
     fn stop(&mut self, stop: &StopSent) {

@@ -2,8 +2,9 @@
 //!
 //! One thread does everything, in the order a frame needs it: read a vision datagram (waiting at
 //! most [`POLL`]), validate it into coach-core's [`World`] in the team frame, tick coach-core's
-//! coach loop, and send the commands at once; between datagrams it drains the referee socket and
-//! ticks the coach's idle path so that 100 ms without valid vision stops the robots.
+//! coach loop, and send the commands at once. Before each vision datagram is handled, and while
+//! none comes, it drains the referee socket (so a call that came first applies to the frame), and
+//! it ticks the coach's idle path so that 100 ms without valid vision stops the robots.
 //!
 //! Promises:
 //! - a datagram that is not a usable frame (garbage, truncated, another message, NaN, ids out of
@@ -16,7 +17,10 @@
 //! - under a referee, the policy sees the score VSSReferee confirms and its clock of play
 //!   ([`super::match_clock`]), not FIRASim's counters, which stay 0 and run through stoppages;
 //! - our side is a setting, kept all match as VSSReferee keeps the teams' sides; with
-//!   [`RunSettings::swap_at_half`] it changes when the referee reports the second half;
+//!   [`RunSettings::swap_at_half`] it changes when the referee reports the second half, and with
+//!   [`RunSettings::side_from_referee`] (the default) it follows what the referee's ball placement
+//!   for a goal kick or a penalty shows ([`super::side_witness`]), re-sending that placement for
+//!   the side shown; either change starts the coach over (frame stack and formation);
 //! - however [`Runner::run`] ends (the stop flag, the duration, an error) it sends a stop command
 //!   [`EXIT_STOPS`] times before returning.
 //!
@@ -35,12 +39,13 @@ use std::time::{Duration, Instant};
 use coach_core::coach::{StopReason, TickOutput};
 use coach_core::field::Side;
 use coach_core::observation::MatchInfo;
-use coach_core::placement::{self, Placement};
+use coach_core::placement::{self, Placement, Situation};
 use coach_core::robot::WheelSpeeds;
 use coach_core::world::{ROBOTS_PER_TEAM, RawFrame, TeamColor, World};
 use prost::Message;
 use tracing::{debug, info, warn};
 
+use super::side_witness::{SideShown, SideWitness};
 use super::status::StatusWindow;
 use crate::net::command::CommandOutput;
 use crate::net::referee::{self, CallKind, RefereeCall};
@@ -77,6 +82,9 @@ pub struct RunSettings {
     /// Whether to change sides when the referee reports the second half. VSSReferee never swaps
     /// the teams' sides, so by default the side stays `first_half_side` all match.
     pub swap_at_half: bool,
+    /// Whether to follow the side the referee's ball placements show
+    /// ([`super::side_witness`]) when it is not the side we expect.
+    pub side_from_referee: bool,
     /// Stop after this long.
     pub duration: Option<Duration>,
     /// How often the status line is printed; `None` for never.
@@ -115,6 +123,8 @@ pub struct RunStats {
     pub referee_skipped: u64,
     /// Placements sent.
     pub placements: u64,
+    /// Changes of side the referee's ball placements showed.
+    pub side_changes: u64,
 }
 
 /// What one frame did, as a recorder sees it.
@@ -183,6 +193,17 @@ pub struct CallApplied<'a> {
     pub placement: Option<&'a Placement>,
 }
 
+/// A change of sides the referee's ball placement showed, as a recorder sees it.
+#[derive(Clone, Copy, Debug)]
+pub struct SideChanged<'a> {
+    /// Microseconds since the loop started.
+    pub now_us: u64,
+    /// What showed it; its side is the one we defend from this frame on.
+    pub shown: SideShown,
+    /// The restart's placement re-sent for the new side (team frame), if play had not resumed.
+    pub placement: Option<&'a Placement>,
+}
+
 /// Takes each frame's data: where a recorder plugs into the loop.
 pub trait FrameSink: Send {
     /// Called once for every frame that became commands, after they were sent.
@@ -191,6 +212,8 @@ pub trait FrameSink: Send {
     fn call(&mut self, _call: &CallApplied<'_>) {}
     /// Called for every stop command sent outside a frame's answer, after it was sent.
     fn stop(&mut self, _stop: &StopSent) {}
+    /// Called when the referee's ball placement changed our side, before the frame that showed it.
+    fn side_changed(&mut self, _change: &SideChanged<'_>) {}
     /// Called once when the loop ends, after the exit stops.
     fn finish(&mut self, _now_us: u64) {}
 }
@@ -232,6 +255,9 @@ pub struct Runner {
     decoder: VisionDecoder,
     frame: VisionFrame,
     side: Side,
+    side_witness: SideWitness,
+    /// Whether the half the referee last named is one played on the other sides than the first.
+    half_swapped: bool,
     play: PlayState,
     /// The score and time left under a referee (FIRASim's own counters are not kept).
     clock: super::match_clock::MatchClock,
@@ -277,6 +303,8 @@ impl Runner {
         let now = Instant::now();
         Ok(Runner {
             side: settings.first_half_side,
+            side_witness: SideWitness::new(),
+            half_swapped: false,
             clock: super::match_clock::MatchClock::new(settings.team, settings.half_secs),
             settings,
             coach,
@@ -370,6 +398,7 @@ impl Runner {
 
     fn run_until(&mut self, stop: &AtomicBool) -> Result<(), RunError> {
         let mut buf = [0u8; MAX_DATAGRAM];
+        let mut call_buf = [0u8; MAX_DATAGRAM];
         loop {
             if stop.load(Ordering::Relaxed) {
                 info!("stop requested");
@@ -379,10 +408,12 @@ impl Runner {
                 info!("duration elapsed");
                 return Ok(());
             }
-            self.poll_referee(&mut buf)?;
+            self.poll_referee(&mut call_buf)?;
             match self.vision.recv(&mut buf) {
                 Ok(n) => {
                     let received = Instant::now();
+                    // A call that came while we waited for this frame applies to it.
+                    self.poll_referee(&mut call_buf)?;
                     if let Some(bytes) = buf.get(..n) {
                         self.on_vision(bytes, received);
                     }
@@ -430,8 +461,15 @@ impl Runner {
         };
         self.decoder.accept(self.frame.step);
         let ball = self.frame.raw.ball.map(|b| coach_core::field::Vec2::new(b.x, b.y));
-        self.clock.on_frame(self.frame.step, ball, self.side, self.play == PlayState::Running);
         let now_us = self.now_us(received);
+        let world = match self.side_witness.frame(ball).filter(|_| self.settings.side_from_referee) {
+            Some(shown) if shown.side != self.side => match self.follow_side_shown(shown, now_us) {
+                Some(world) => world,
+                None => return,
+            },
+            _ => world,
+        };
+        self.clock.on_frame(self.frame.step, ball, self.side, self.play == PlayState::Running);
         let info = self.match_info();
         let tick = self.coach.tick(now_us, Ok(&world), &info);
         self.last_tick = received;
@@ -470,6 +508,43 @@ impl Runner {
                 sink.frame(&record);
             }
         }
+    }
+
+    /// The referee's ball placement showed we defend the other side: take it, start the coach
+    /// over, re-send the restart's placement if play has not resumed, and return the frame's world
+    /// on the new side (`None` if it does not validate there).
+    fn follow_side_shown(&mut self, shown: SideShown, now_us: u64) -> Option<World> {
+        warn!(side = ?shown.side, situation = ?shown.situation, "the referee's ball placement shows we defend the other side: changing sides");
+        self.side = shown.side;
+        self.coach.reset();
+        self.stats.side_changes += 1;
+        let placement = (self.play != PlayState::Running).then(|| self.send_placement(shown.situation, shown.we_kick));
+        let change = SideChanged { now_us, shown, placement: placement.as_ref() };
+        for sink in &mut self.sinks {
+            sink.side_changed(&change);
+        }
+        match World::from_raw(&self.frame.raw, self.settings.team, self.side) {
+            Ok(world) => Some(world),
+            Err(e) => {
+                debug!(error = %e, "vision frame refused on the side shown");
+                self.stats.skipped.invalid += 1;
+                None
+            }
+        }
+    }
+
+    /// Sends our placement for a restart on the side we defend now; returns it (team frame).
+    fn send_placement(&mut self, situation: Situation, kicking: bool) -> Placement {
+        let placed = placement::place(situation, kicking, self.coach.formation());
+        let message = referee::placement_message(self.settings.team, self.side, &placed);
+        if let Some(tx) = self.placement_tx.as_ref() {
+            match tx.send_to(&message.encode_to_vec(), self.settings.placements) {
+                Ok(_) => self.stats.placements += 1,
+                Err(e) => warn!(error = %e, "placement not sent"),
+            }
+        }
+        info!(?situation, kicking, side = ?self.side, "restart: placement sent");
+        placed
     }
 
     fn take_seq(&mut self) -> u16 {
@@ -558,10 +633,11 @@ impl Runner {
         }
         let mut reset = false;
         if let Some(swapped) = call.half.and_then(referee::sides_swapped).filter(|_| self.settings.swap_at_half) {
-            let side = if swapped { self.settings.first_half_side.other() } else { self.settings.first_half_side };
-            if side != self.side {
-                info!(?side, half = ?call.half, "the teams changed sides");
-                self.side = side;
+            // Only a change of half moves us, so a side the ball placements showed is kept.
+            if swapped != self.half_swapped {
+                self.half_swapped = swapped;
+                self.side = self.side.other();
+                info!(side = ?self.side, half = ?call.half, "the teams changed sides");
                 self.coach.reset();
                 reset = true;
             }
@@ -569,21 +645,19 @@ impl Runner {
         let before = self.play;
         let mut placement = None;
         self.play = match call.kind {
-            CallKind::Halt => PlayState::Halted,
+            CallKind::Halt => {
+                self.side_witness.close();
+                PlayState::Halted
+            }
             CallKind::Stop => PlayState::Stopped,
-            CallKind::GameOn => PlayState::Running,
+            CallKind::GameOn => {
+                self.side_witness.game_on();
+                PlayState::Running
+            }
             CallKind::Restart(restart) => {
                 let (situation, kicking) = restart.for_team(self.settings.team, self.side);
-                let placed = placement::place(situation, kicking, self.coach.formation());
-                let message = referee::placement_message(self.settings.team, self.side, &placed);
-                if let Some(tx) = self.placement_tx.as_ref() {
-                    match tx.send_to(&message.encode_to_vec(), self.settings.placements) {
-                        Ok(_) => self.stats.placements += 1,
-                        Err(e) => warn!(error = %e, "placement not sent"),
-                    }
-                }
-                info!(?situation, kicking, "restart: placement sent");
-                placement = Some(placed);
+                self.side_witness.restart(situation, kicking);
+                placement = Some(self.send_placement(situation, kicking));
                 PlayState::Placing
             }
         };
