@@ -28,6 +28,7 @@
 //! No public function panics on any input; the few `# Panics` sections say otherwise.
 #![no_std]
 #![forbid(unsafe_code)]
+#![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
 #![warn(missing_docs)]
 
 pub mod ball_policy;

@@ -20,6 +20,11 @@
 //! | [`radio`] | the serial radio link: `serial:PATH@BAUD`, reconnection, link stats, fault injection, `coach bench radio` |
 //! | [`arg_values`] | command-line value parsers the commands share |
 //! | [`cli`] | the `coach` command line |
+//!
+//! The modules that take bytes from outside the process (`net`, `radio`, `recording`, `view`)
+//! deny `unwrap`, `expect`, `panic!` and unchecked indexing (tests excepted, `clippy.toml`), so
+//! that no datagram, serial byte, recording or HTTP request can panic them; the workspace denies
+//! `unsafe` but for the counting allocator.
 
 pub mod arg_values;
 pub mod bench;
@@ -28,12 +33,16 @@ pub mod eval;
 pub mod figures;
 pub mod learned;
 pub mod model;
+#[deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
 pub mod net;
 pub mod outcome;
+#[deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
 pub mod radio;
+#[deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
 pub mod recording;
 pub mod run;
 pub mod sim;
 pub mod team;
 pub mod train;
+#[deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
 pub mod view;

@@ -40,9 +40,12 @@ fn count() {
     let _ = THREAD_ALLOCATIONS.try_with(|n| n.set(n.get().wrapping_add(1)));
 }
 
+// The workspace denies `unsafe_code`; this impl is its one exception, as `GlobalAlloc` can only
+// be implemented unsafely.
 // SAFETY: every method forwards its arguments unchanged to `System`, which upholds the
 // `GlobalAlloc` contract; the counting touches only an atomic and a const thread-local `Cell`,
 // neither of which allocates, unwinds or touches the memory handed out.
+#[allow(unsafe_code)]
 unsafe impl GlobalAlloc for CountingAllocator {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         count();

@@ -238,9 +238,11 @@ impl SimServer {
                 let w = WheelSpeeds { left: c.wheel_left as f32, right: c.wheel_right as f32 };
                 if id < ROBOTS_PER_TEAM && w.left.is_finite() && w.right.is_finite() {
                     let slot = color_index(color) * ROBOTS_PER_TEAM + id;
-                    self.last_command[slot] = Some(self.frame);
-                    if self.pause.is_none() {
-                        self.wheels[slot] = w;
+                    if let Some(last) = self.last_command.get_mut(slot) {
+                        *last = Some(self.frame);
+                    }
+                    if let (None, Some(wheels)) = (self.pause.as_ref(), self.wheels.get_mut(slot)) {
+                        *wheels = w;
                     }
                 }
             }
@@ -285,7 +287,9 @@ impl SimServer {
             match (color, self.pause.as_mut()) {
                 (Some((color, p)), Some(pause)) => {
                     self.result.placements += 1;
-                    pause.placed[color_index(color)] = Some(p);
+                    if let Some(placed) = pause.placed.get_mut(color_index(color)) {
+                        *placed = Some(p);
+                    }
                 }
                 (Some(_), None) => debug!("a placement outside a stoppage, ignored"),
                 (None, _) => self.result.bad_datagrams += 1,
@@ -301,7 +305,7 @@ impl SimServer {
         let balanced = [Formation::BALANCED; 2];
         judging::place_for_restart(&mut self.physics, &mut self.referee, pause.restart, balanced, |_| None);
         for color in [TeamColor::Yellow, TeamColor::Blue] {
-            let asked = pause.placed[color_index(color)].as_ref().and_then(|p| p.world.as_ref());
+            let asked = pause.placed.get(color_index(color)).and_then(Option::as_ref).and_then(|p| p.world.as_ref());
             for r in asked.iter().flat_map(|w| &w.robots) {
                 if let (true, Some(pos)) = ((r.robot_id as usize) < ROBOTS_PER_TEAM, on_field(r.x, r.y)) {
                     let heading = if r.orientation.is_finite() { r.orientation.to_radians() as f32 } else { 0.0 };
@@ -312,7 +316,10 @@ impl SimServer {
         let positions = self.physics.robots().map(|r| r.pos);
         if let Some((a, b)) = coach_core::placement::first_collision(&positions) {
             let (robot_a, robot_b) = (judging::slot_robot(a), judging::slot_robot(b));
-            let gap = (positions[a] - positions[b]).norm();
+            let gap = match (positions.get(a), positions.get(b)) {
+                (Some(pa), Some(pb)) => (pa - pb).norm(),
+                _ => 0.0,
+            };
             warn!(
                 "placements refused: {:?} {} and {:?} {} stand {gap:.3} m apart, within VSSReferee's {:.4} m (it halts the match there); both teams go to its default placement",
                 robot_a.0,
@@ -384,9 +391,8 @@ impl SimServer {
             self.last_command = [None; NUM_ROBOTS];
             return self.publish_call(CallKind::GameOn);
         }
-        for (slot, w) in self.wheels.iter_mut().enumerate() {
-            let fresh = self.last_command[slot]
-                .is_some_and(|f| self.frame.saturating_sub(f) <= self.settings.command_timeout_frames);
+        for (w, last) in self.wheels.iter_mut().zip(&self.last_command) {
+            let fresh = last.is_some_and(|f| self.frame.saturating_sub(f) <= self.settings.command_timeout_frames);
             if !fresh {
                 *w = WheelSpeeds::STOP;
             }

@@ -119,8 +119,8 @@ impl LiveTimeline {
                 return Next::Closed;
             }
             let frames = &s.timeline.frames;
-            if from < frames.len() {
-                return Next::Frames(frames[from..frames.len().min(from + BATCH)].to_vec());
+            if let Some(batch) = frames.get(from..frames.len().min(from.saturating_add(BATCH))).filter(|b| !b.is_empty()) {
+                return Next::Frames(batch.to_vec());
             }
             if s.finished {
                 return Next::End;

@@ -5,10 +5,12 @@
 //! 1 otherwise (101 on a panic).
 //!
 //! Its existence is the proof: it only links when nothing in the dependency graphs of coach-core
-//! and firmware-sim needs std or alloc. The `unsafe` here (entry point and raw system calls) is the harness's own;
-//! coach-core forbids `unsafe`.
+//! and firmware-sim needs std or alloc. The `unsafe` here (entry point and raw system calls) is the
+//! harness's own, allowed item by item under a crate-wide deny; coach-core and firmware-sim forbid
+//! `unsafe`.
 #![no_std]
 #![no_main]
+#![deny(unsafe_code)]
 
 use coach_core::field::Side;
 use coach_core::formation::Formation;
@@ -18,6 +20,7 @@ use coach_core::wire::{CommandFrame, WireMessage, decode_reply};
 use coach_core::world::{RawBall, RawFrame, RawRobot, TeamColor, World};
 use firmware_sim::{BaseStation, StationConfig};
 
+#[allow(unsafe_code)]
 fn write_stdout(bytes: &[u8]) {
     // SAFETY: write(2) on fd 1 with a valid pointer and length.
     unsafe {
@@ -26,6 +29,7 @@ fn write_stdout(bytes: &[u8]) {
     }
 }
 
+#[allow(unsafe_code)]
 fn exit(code: i32) -> ! {
     // SAFETY: exit_group(2) does not return.
     unsafe { core::arch::asm!("syscall", in("rax") 231, in("rdi") code, options(noreturn, nostack)) }
@@ -38,9 +42,11 @@ fn panic(_: &core::panic::PanicInfo) -> ! {
 }
 
 /// Needed by non-LTO builds even with `panic = "abort"`; never called.
+#[allow(unsafe_code)]
 #[unsafe(no_mangle)]
 pub extern "C" fn rust_eh_personality() {}
 
+#[allow(unsafe_code)]
 #[unsafe(naked)]
 #[unsafe(no_mangle)]
 pub extern "C" fn _start() -> ! {
