@@ -13,7 +13,6 @@
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
 use plotters::coord::Shift;
 use plotters::coord::cartesian::Cartesian2d;
 use plotters::coord::types::RangedCoordf64;
@@ -22,16 +21,19 @@ use plotters::prelude::*;
 use crate::outcome::{MatchOutcome, top_formations};
 
 mod diagnostics;
+mod error;
 mod training_log;
 
 pub use diagnostics::{DIAGNOSTICS_SIZE, has_diagnostics, training_diagnostics};
+use error::Drawn;
+pub use error::{DrawError, FigureError};
 pub use training_log::{EpisodeEntry, MOVING_AVERAGE_WINDOW, TermsEntry, moving_average, parse_log, read_log};
 
 /// The charts of these figures: f64 on both axes.
 type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 /// The boxed legend of a chart's labelled series, at `position`.
-fn draw_legend<'a, DB: DrawingBackend + 'a>(chart: &mut Chart<'a, DB>, position: SeriesLabelPosition) -> Result<()>
+fn draw_legend<'a, DB: DrawingBackend + 'a>(chart: &mut Chart<'a, DB>, position: SeriesLabelPosition) -> Drawn
 where
     DB::ErrorType: 'static,
 {
@@ -81,22 +83,24 @@ fn with_suffix(stem: &Path, ext: &str) -> PathBuf {
 
 /// A figure that draws itself on any plotters backend.
 trait Figure {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn
     where
         DB::ErrorType: 'static;
 }
 
-fn write_figure(stem: &Path, size: (u32, u32), figure: &impl Figure) -> Result<Vec<PathBuf>> {
+fn write_figure(stem: &Path, size: (u32, u32), figure: &impl Figure) -> Result<Vec<PathBuf>, FigureError> {
     if let Some(dir) = stem.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        std::fs::create_dir_all(dir).map_err(|cause| FigureError::CreateDir { path: dir.into(), cause })?;
     }
     let png = with_suffix(stem, "png");
     let root = BitMapBackend::new(&png, size).into_drawing_area();
-    figure.draw(&root).and_then(|()| Ok(root.present()?)).with_context(|| format!("drawing {}", png.display()))?;
+    let drawn = figure.draw(&root).and_then(|()| Ok(root.present()?));
+    drawn.map_err(|cause| FigureError::Draw { path: png.clone(), cause })?;
     drop(root);
     let svg = with_suffix(stem, "svg");
     let root = SVGBackend::new(&svg, size).into_drawing_area();
-    figure.draw(&root).and_then(|()| Ok(root.present()?)).with_context(|| format!("drawing {}", svg.display()))?;
+    let drawn = figure.draw(&root).and_then(|()| Ok(root.present()?));
+    drawn.map_err(|cause| FigureError::Draw { path: svg.clone(), cause })?;
     drop(root);
     Ok(vec![png, svg])
 }
@@ -134,7 +138,7 @@ impl Curves<'_> {
         y_desc: &str,
         value: fn(&EpisodeEntry) -> f64,
         legend: bool,
-    ) -> Result<()>
+    ) -> Drawn
     where
         DB::ErrorType: 'static,
     {
@@ -179,7 +183,7 @@ impl Curves<'_> {
 }
 
 impl Figure for Curves<'_> {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn
     where
         DB::ErrorType: 'static,
     {
@@ -198,7 +202,7 @@ impl Figure for Curves<'_> {
 /// figure: episode return above, goal difference below, each episode faint and the trailing mean
 /// of [`MOVING_AVERAGE_WINDOW`] episodes bold, against the episode number. Writes `STEM.png` and
 /// `STEM.svg`, or nothing when no run has an episode.
-pub fn learning_curves(runs: &[(&str, &[EpisodeEntry])], stem: &Path) -> Result<Vec<PathBuf>> {
+pub fn learning_curves(runs: &[(&str, &[EpisodeEntry])], stem: &Path) -> Result<Vec<PathBuf>, FigureError> {
     let runs: Vec<(&str, Vec<&EpisodeEntry>)> = runs
         .iter()
         .filter(|(_, e)| !e.is_empty())
@@ -225,7 +229,7 @@ struct Actions<'a> {
 }
 
 impl Figure for Actions<'_> {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn
     where
         DB::ErrorType: 'static,
     {
@@ -281,7 +285,7 @@ pub fn action_distribution(
     top: usize,
     policy: &str,
     stem: &Path,
-) -> Result<Vec<PathBuf>> {
+) -> Result<Vec<PathBuf>, FigureError> {
     let groups: Vec<(&str, Vec<(String, f64)>)> = opponents
         .iter()
         .map(|(name, outcomes)| (*name, top_formations(outcomes, top)))
@@ -307,7 +311,7 @@ struct PenaltiesGoals<'a> {
 }
 
 impl Figure for PenaltiesGoals<'_> {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn
     where
         DB::ErrorType: 'static,
     {
@@ -349,7 +353,11 @@ impl Figure for PenaltiesGoals<'_> {
 
 /// Penalties committed against goal difference, one point per match, one colour per opponent
 /// (`(name, matches)`). Writes nothing when there is no match.
-pub fn penalties_goals(opponents: &[(&str, &[MatchOutcome])], policy: &str, stem: &Path) -> Result<Vec<PathBuf>> {
+pub fn penalties_goals(
+    opponents: &[(&str, &[MatchOutcome])],
+    policy: &str,
+    stem: &Path,
+) -> Result<Vec<PathBuf>, FigureError> {
     let opponents: Vec<(&str, &[MatchOutcome])> = opponents.iter().filter(|(_, o)| !o.is_empty()).copied().collect();
     if opponents.is_empty() {
         eprintln!("no matches: the penalties–goals figure {} is not written", stem.display());

@@ -5,15 +5,14 @@
 //! weight finite) when loaded and never again, and run inside coach-core's coach loop, the same
 //! code a strategy computer or a microcontroller runs; tract cross-checks it in the tests.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use anyhow::{Context, Result};
 use coach_core::mlp::{self, Mlp, MlpHeader};
 use coach_core::observation::Observation;
 use coach_core::policy::{Decision, Policy, PolicyError};
 
-use crate::model::onnx;
 use crate::model::spec::MlpSpec;
+use crate::model::{ModelError, Result, onnx};
 
 /// A compiled, checked MLP that owns its weights.
 #[derive(Clone, Debug)]
@@ -22,29 +21,29 @@ pub struct OwnedMlp {
 }
 
 impl OwnedMlp {
-    /// Opens a compiled blob, checking it fits coach-core's observation and its weights.
-    pub fn from_blob(blob: &[u8]) -> Result<OwnedMlp> {
-        let header = mlp::parse_coach_header(blob).map_err(|e| anyhow::anyhow!("{e}"))?;
+    /// Opens a compiled blob, checking it fits coach-core's observation and its weights;
+    /// `origin` names the blob in an error (a file, or where the blob came from).
+    pub fn from_blob(blob: &[u8], origin: &Path) -> Result<OwnedMlp> {
+        let refused = |cause| ModelError::Blob { path: origin.to_path_buf(), cause };
+        let header = mlp::parse_coach_header(blob).map_err(refused)?;
         let mut weights = vec![0.0; header.weight_count()];
-        mlp::copy_weights(blob, &header, &mut weights).map_err(|e| anyhow::anyhow!("{e}"))?;
-        let net = Mlp::new(header, weights).map_err(|e| anyhow::anyhow!("{e}"))?;
+        mlp::copy_weights(blob, &header, &mut weights).map_err(refused)?;
+        let net = Mlp::new(header, weights).map_err(refused)?;
         Ok(OwnedMlp { net })
     }
 
-    /// Compiles a network into a blob and opens it.
-    pub fn from_spec(spec: &MlpSpec) -> Result<OwnedMlp> {
-        OwnedMlp::from_blob(&spec.to_blob()?)
+    /// Compiles a network into a blob and opens it; `origin` names it in an error.
+    pub fn from_spec(spec: &MlpSpec, origin: &Path) -> Result<OwnedMlp> {
+        let blob = spec.to_blob().map_err(|cause| ModelError::Spec { path: origin.to_path_buf(), cause })?;
+        OwnedMlp::from_blob(&blob, origin)
     }
 
     /// Loads an ONNX model (or a compiled `.mlp` blob, by its extension).
     pub fn load(path: &Path) -> Result<OwnedMlp> {
         if path.extension().is_some_and(|e| e == "mlp") {
-            let blob = crate::model::read_model_file(path)?;
-            return OwnedMlp::from_blob(&blob)
-                .with_context(|| format!("{} is not a usable compiled model", path.display()));
+            return OwnedMlp::from_blob(&crate::model::read_model_file(path)?, path);
         }
-        let spec = onnx::read_spec(path)?;
-        OwnedMlp::from_spec(&spec).with_context(|| format!("compiling {}", path.display()))
+        OwnedMlp::from_spec(&onnx::read_spec(path)?, path)
     }
 
     /// The blob's header.
@@ -54,7 +53,7 @@ impl OwnedMlp {
 
     /// The network's raw outputs for one observation.
     pub fn outputs(&self, obs: &[f32], out: &mut [f32]) -> Result<()> {
-        self.net.forward(obs, out).map_err(|e| anyhow::anyhow!("{e}"))
+        self.net.forward(obs, out).map_err(ModelError::Forward)
     }
 }
 
@@ -62,13 +61,4 @@ impl Policy for OwnedMlp {
     fn decide(&mut self, obs: &Observation) -> Result<Decision, PolicyError> {
         self.net.decide(obs)
     }
-}
-
-/// A model path named on the command line, checked to exist.
-pub fn model_path(text: &str) -> Result<PathBuf> {
-    let path = PathBuf::from(text);
-    if !path.exists() {
-        anyhow::bail!("no model at {}", path.display());
-    }
-    Ok(path)
 }

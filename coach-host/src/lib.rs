@@ -25,6 +25,15 @@
 //! deny `unwrap`, `expect`, `panic!` and unchecked indexing (tests excepted, `clippy.toml`), so
 //! that no datagram, serial byte, recording or HTTP request can panic them; the workspace denies
 //! `unsafe` but for the counting allocator.
+//!
+//! Errors: each library module returns its own `thiserror` enum ([`model::ModelError`],
+//! [`train::error::TrainError`], [`figures::FigureError`], [`eval::card::CardError`],
+//! [`recording::RecordingError`], [`view::ViewError`], [`run::runner::RunError`],
+//! [`radio::RadioRunError`], [`net::sim_server::ServeError`], [`bench::BenchError`], ...), whose
+//! message carries its cause once and names no `source`, so `{}` and a chain of causes print the
+//! same text. `anyhow` is the command layer's: [`cli`] and each subcommand's entry (the `run` and
+//! `command` functions, `*/command.rs`) with their private helpers; inside the library it
+//! appears only as tract's own error type, in [`model::ModelError::Tract`].
 
 pub mod arg_values;
 pub mod bench;

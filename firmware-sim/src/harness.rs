@@ -207,18 +207,30 @@ impl Harness {
 pub enum HarnessError {
     /// The pseudo-terminal pair could not be made or set up.
     #[error("pseudo-terminal: {0}")]
-    Pty(#[from] serialport::Error),
+    Pty(serialport::Error),
     /// The slave device could not be published at the path.
-    #[error("cannot publish the pseudo-terminal at {path}: {source}")]
+    #[error("cannot publish the pseudo-terminal at {path}: {cause}")]
     Publish {
         /// Where the symlink was to go.
         path: PathBuf,
         /// What the file system said.
-        source: io::Error,
+        cause: io::Error,
     },
     /// Reading or writing the pseudo-terminal failed.
     #[error("pseudo-terminal I/O: {0}")]
-    Io(#[from] io::Error),
+    Io(io::Error),
+}
+
+impl From<serialport::Error> for HarnessError {
+    fn from(e: serialport::Error) -> HarnessError {
+        HarnessError::Pty(e)
+    }
+}
+
+impl From<io::Error> for HarnessError {
+    fn from(e: io::Error) -> HarnessError {
+        HarnessError::Io(e)
+    }
 }
 
 /// How long a read of the pseudo-terminal waits for bytes: the watchdog's resolution.
@@ -256,7 +268,7 @@ impl PtyEndpoint {
     /// Makes the device reachable at `path` too: a symlink, replacing whatever is there at once
     /// (a link opening `path` meanwhile sees the old target or the new one, never nothing).
     pub fn publish(&mut self, path: &Path) -> Result<(), HarnessError> {
-        let publish_error = |source| HarnessError::Publish { path: path.to_path_buf(), source };
+        let publish_error = |source| HarnessError::Publish { path: path.to_path_buf(), cause: source };
         let name = path.file_name().ok_or_else(|| publish_error(io::Error::other("the path has no file name")))?;
         let mut tmp_name = std::ffi::OsString::from(".");
         tmp_name.push(name);

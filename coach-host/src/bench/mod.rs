@@ -34,7 +34,7 @@ pub mod record;
 
 use std::path::PathBuf;
 
-use anyhow::{Result, anyhow};
+use anyhow::Result;
 use coach_core::coach::{Coach, CoachConfig};
 use coach_core::skills::TeamSkills;
 use serde::Serialize;
@@ -118,23 +118,46 @@ impl TickReport {
     }
 }
 
+/// Why a benchmark could not measure.
+#[non_exhaustive]
+#[derive(Debug, thiserror::Error)]
+pub enum BenchError {
+    /// The model would not load or compile.
+    #[error("{0}")]
+    Model(crate::model::ModelError),
+    /// A policy failed on a recorded observation.
+    #[error("{backend} failed on a recorded observation: {cause}")]
+    Inference {
+        /// `the no_std MLP` or `tract`.
+        backend: &'static str,
+        /// coach-core's reason.
+        cause: coach_core::policy::PolicyError,
+    },
+}
+
+impl From<crate::model::ModelError> for BenchError {
+    fn from(e: crate::model::ModelError) -> BenchError {
+        BenchError::Model(e)
+    }
+}
+
 /// Times inference alone on both backends over observations of `recording`.
-pub fn infer(model: &BenchModel, recording: &RecordedPlay) -> Result<InferReport> {
+pub fn infer(model: &BenchModel, recording: &RecordedPlay) -> Result<InferReport, BenchError> {
     let every = recording.len().div_ceil(INFER_OBSERVATIONS).max(1);
     let observations = recording.observations(every);
     let mut buffer = model.weight_buffer();
     let mut mlp = model.mlp(&mut buffer)?;
     let mut tract = model.tract()?;
     let mlp_infer_us = measure_inference(&mut mlp, &observations, INFER_CALLS)
-        .map_err(|e| anyhow!("the no_std MLP failed on a recorded observation: {e}"))?;
+        .map_err(|cause| BenchError::Inference { backend: "the no_std MLP", cause })?;
     let tract_infer_us = measure_inference(&mut tract, &observations, INFER_CALLS)
-        .map_err(|e| anyhow!("tract failed on a recorded observation: {e}"))?;
+        .map_err(|cause| BenchError::Inference { backend: "tract", cause })?;
     Ok(InferReport { tract_infer_us, mlp_infer_us })
 }
 
 /// Times the tick on both paths over `recording`, then inference alone.
-pub fn tick(model: &BenchModel, recording: &RecordedPlay) -> Result<TickReport> {
-    let policy = OwnedMlp::from_blob(model.blob())?;
+pub fn tick(model: &BenchModel, recording: &RecordedPlay) -> Result<TickReport, BenchError> {
+    let policy = OwnedMlp::from_blob(model.blob(), std::path::Path::new(model.description()))?;
     let mut team = Team::new(model.description().to_string(), TeamPolicy::Learned(policy));
     let mlp = measure_ticks(&mut team, recording);
     let mut coach = Coach::new(model.tract()?, TeamSkills::default(), CoachConfig::default());

@@ -7,13 +7,12 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
 use coach_core::mlp::{self, Mlp};
 use coach_core::observation::OBS_DIM;
 use tract_onnx::pb;
 
 use crate::model::spec::{Mapping, MlpSpec, standard_activations};
-use crate::model::{TractPolicy, onnx};
+use crate::model::{ModelError, Result, TractPolicy, onnx};
 
 /// The shipped model benchmarks run by default, relative to the workspace.
 pub const SHIPPED_MODEL: &str = "models/ddpg.onnx";
@@ -42,7 +41,9 @@ impl BenchModel {
     /// A seeded random `OBS_DIM`-128-128-`outputs` network (ReLU hidden layers), made in memory.
     pub fn random(mapping: Mapping, seed: u64) -> Result<BenchModel> {
         let dims = [OBS_DIM, RANDOM_HIDDEN[0], RANDOM_HIDDEN[1], mapping.output_count()];
-        let spec = MlpSpec::random(&dims, &standard_activations(dims.len() - 1, mapping), mapping, seed)?;
+        let description = format!("seeded random {mapping} OBS_DIM-128-128 network (seed {seed}, in memory)");
+        let spec = MlpSpec::random(&dims, &standard_activations(dims.len() - 1, mapping), mapping, seed)
+            .map_err(|cause| ModelError::Spec { path: description.clone().into(), cause })?;
         let description = format!("seeded random {} {} (seed {seed}, in memory)", spec.mapping, dims_text(&spec));
         let proto = onnx::to_proto(&spec, &[])?;
         BenchModel::new(description.clone(), spec, proto, description.into())
@@ -65,8 +66,8 @@ impl BenchModel {
     }
 
     fn new(description: String, spec: MlpSpec, proto: pb::ModelProto, origin: PathBuf) -> Result<BenchModel> {
-        let blob = spec.to_blob().with_context(|| format!("compiling {description}"))?;
-        mlp::parse_coach_header(&blob).map_err(|e| anyhow::anyhow!("{description}: {e}"))?;
+        let blob = spec.to_blob().map_err(|cause| ModelError::Spec { path: origin.clone(), cause })?;
+        mlp::parse_coach_header(&blob).map_err(|cause| ModelError::Blob { path: origin.clone(), cause })?;
         Ok(BenchModel { description, spec, blob, proto, origin })
     }
 
@@ -92,12 +93,12 @@ impl BenchModel {
 
     /// The no_std network over `buffer` (from [`BenchModel::weight_buffer`]).
     pub fn mlp<'a>(&self, buffer: &'a mut [f32]) -> Result<Mlp<&'a [f32]>> {
-        Mlp::open(&self.blob, buffer).map_err(|e| anyhow::anyhow!("{}: {e}", self.description))
+        Mlp::open(&self.blob, buffer).map_err(|cause| ModelError::Blob { path: self.origin.clone(), cause })
     }
 
     /// The network loaded, checked and optimised by tract.
     pub fn tract(&self) -> Result<TractPolicy> {
-        Ok(TractPolicy::from_proto(&self.proto, &self.origin)?)
+        TractPolicy::from_proto(&self.proto, &self.origin)
     }
 }
 

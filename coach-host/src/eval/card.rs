@@ -2,28 +2,61 @@
 //! model), the training facts the report quotes from it, and the `"evaluation"` field
 //! `--update-card` writes into it, every other field kept.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
 use serde_json::{Value, json};
 
 use super::{MatchOutcome, OpponentSummary, top_formations};
+use crate::train::error::TrainError;
 use crate::train::run::write_json_atomically;
 
+/// Why a model card could not be read or updated.
+#[non_exhaustive]
+#[derive(Debug, thiserror::Error)]
+pub enum CardError {
+    /// The card could not be read.
+    #[error("reading the model card {}: {cause}", path.display())]
+    Read {
+        /// The card.
+        path: PathBuf,
+        /// The operating system's reason.
+        cause: std::io::Error,
+    },
+    /// The card is not JSON.
+    #[error("the model card {} is not valid JSON: {cause}", path.display())]
+    Json {
+        /// The card.
+        path: PathBuf,
+        /// serde_json's reason.
+        cause: serde_json::Error,
+    },
+    /// The card is JSON, but not an object.
+    #[error("the model card {} is not a JSON object", .0.display())]
+    NotObject(PathBuf),
+    /// A summary that does not serialise (never the case for the types here).
+    #[error("the evaluation does not serialise: {0}")]
+    Serialise(serde_json::Error),
+    /// The updated card could not be written.
+    #[error("updating the model card: {0}")]
+    Write(TrainError),
+}
+
 /// Reads a model card as JSON.
-pub fn read_card(path: &Path) -> Result<Value> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading the model card {}", path.display()))?;
-    let card: Value = serde_json::from_str(&text).with_context(|| format!("{} is not valid JSON", path.display()))?;
-    anyhow::ensure!(card.is_object(), "the model card {} is not a JSON object", path.display());
+pub fn read_card(path: &Path) -> Result<Value, CardError> {
+    let text = std::fs::read_to_string(path).map_err(|cause| CardError::Read { path: path.into(), cause })?;
+    let card: Value = serde_json::from_str(&text).map_err(|cause| CardError::Json { path: path.into(), cause })?;
+    if !card.is_object() {
+        return Err(CardError::NotObject(path.into()));
+    }
     Ok(card)
 }
 
 /// Replaces the card's `"evaluation"` field with `evaluation`, keeping every other field: reads
 /// the card again, changes that one field and writes it through a temporary file and a rename.
-pub fn update_card(path: &Path, evaluation: Value) -> Result<()> {
+pub fn update_card(path: &Path, evaluation: Value) -> Result<(), CardError> {
     let mut card = read_card(path)?;
     card["evaluation"] = evaluation;
-    write_json_atomically(path, &card)
+    write_json_atomically(path, &card).map_err(CardError::Write)
 }
 
 /// How one evaluation run was made, as its card's `"evaluation"` field records it.
@@ -45,17 +78,17 @@ pub fn evaluation_json(
     run: &RunFacts<'_>,
     policy: &str,
     results: &[(OpponentSummary, Vec<MatchOutcome>)],
-) -> Result<Value> {
+) -> Result<Value, CardError> {
     let opponents = results
         .iter()
         .map(|(s, outcomes)| {
-            let mut v = serde_json::to_value(s)?;
+            let mut v = serde_json::to_value(s).map_err(CardError::Serialise)?;
             let top: Vec<Value> =
                 top_formations(outcomes, 5).into_iter().map(|(f, p)| json!({ "formation": f, "share": p })).collect();
             v["top_formations"] = Value::Array(top);
             Ok(v)
         })
-        .collect::<Result<Vec<_>>>()?;
+        .collect::<Result<Vec<_>, CardError>>()?;
     Ok(json!({
         "policy": policy,
         "command": run.command,

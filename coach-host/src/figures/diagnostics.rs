@@ -5,12 +5,11 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Result;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::training_log::{EpisodeEntry, MOVING_AVERAGE_WINDOW, moving_average};
-use super::{FONT, Figure, colour, draw_legend, padded_range, write_figure};
+use super::{Drawn, FONT, Figure, FigureError, colour, draw_legend, padded_range, write_figure};
 
 /// Size in pixels of the diagnostics (three panels, one above the other).
 pub const DIAGNOSTICS_SIZE: (u32, u32) = (800, 900);
@@ -50,7 +49,7 @@ impl Diagnostics<'_> {
             .collect()
     }
 
-    fn panel<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>, y_desc: &str, series: &[Series]) -> Result<()>
+    fn panel<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>, y_desc: &str, series: &[Series]) -> Drawn
     where
         DB::ErrorType: 'static,
     {
@@ -81,7 +80,7 @@ impl Diagnostics<'_> {
 }
 
 impl Figure for Diagnostics<'_> {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn
     where
         DB::ErrorType: 'static,
     {
@@ -106,7 +105,7 @@ pub fn has_diagnostics(entries: &[EpisodeEntry]) -> bool {
 /// sampled actions beside the mean TD target in the middle, and the episode return term by term
 /// below, each as the trailing mean of [`MOVING_AVERAGE_WINDOW`] episodes. Writes `STEM.png` and
 /// `STEM.svg`, or nothing (with a note) when the log has no such figures.
-pub fn training_diagnostics(name: &str, entries: &[EpisodeEntry], stem: &Path) -> Result<Vec<PathBuf>> {
+pub fn training_diagnostics(name: &str, entries: &[EpisodeEntry], stem: &Path) -> Result<Vec<PathBuf>, FigureError> {
     if !has_diagnostics(entries) {
         eprintln!("{name}: the log has no update figures; the diagnostics {} are not written", stem.display());
         return Ok(Vec::new());

@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use super::FigureError;
 use serde::Deserialize;
 
 /// Episodes in the trailing moving average drawn over each learning curve.
@@ -68,7 +68,7 @@ impl EpisodeEntry {
 /// Parses a training log's text; `source` names it in errors. Blank lines are skipped. A last
 /// line that has no newline yet and does not parse is taken as still being written by a running
 /// trainer and skipped; any other bad line is an error naming `source` and the line number.
-pub fn parse_log(text: &str, source: &str) -> Result<Vec<EpisodeEntry>> {
+pub fn parse_log(text: &str, source: &str) -> Result<Vec<EpisodeEntry>, FigureError> {
     let lines: Vec<&str> = text.lines().collect();
     let mut entries = Vec::with_capacity(lines.len());
     for (i, line) in lines.iter().enumerate() {
@@ -80,15 +80,15 @@ pub fn parse_log(text: &str, source: &str) -> Result<Vec<EpisodeEntry>> {
             Err(_) if i + 1 == lines.len() && !text.ends_with('\n') => {
                 eprintln!("{source} line {}: incomplete last line skipped (is the run still writing?)", i + 1);
             }
-            Err(e) => return Err(e).with_context(|| format!("{source} line {}: not a training log entry", i + 1)),
+            Err(cause) => return Err(FigureError::LogLine { source_name: source.to_string(), line: i + 1, cause }),
         }
     }
     Ok(entries)
 }
 
 /// Reads a training log (`NAME.train.jsonl`).
-pub fn read_log(path: &Path) -> Result<Vec<EpisodeEntry>> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading the training log {}", path.display()))?;
+pub fn read_log(path: &Path) -> Result<Vec<EpisodeEntry>, FigureError> {
+    let text = std::fs::read_to_string(path).map_err(|cause| FigureError::ReadLog { path: path.into(), cause })?;
     parse_log(&text, &path.display().to_string())
 }
 

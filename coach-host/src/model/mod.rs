@@ -124,6 +124,18 @@ pub enum ModelError {
         /// What is malformed.
         cause: SpecError,
     },
+    /// A compiled blob coach-core refused (not a blob, truncated, a shape it does not take,
+    /// non-finite weights).
+    #[error("{} is not a usable compiled model: {cause}", path.display())]
+    Blob {
+        /// The file, or a description of where the blob came from.
+        path: PathBuf,
+        /// coach-core's reason.
+        cause: coach_core::mlp::BlobError,
+    },
+    /// coach-core's evaluator did not run (an input or output of the wrong width).
+    #[error("the network did not run: {0}")]
+    Forward(coach_core::mlp::MlpError),
     /// tract refused or failed to run the model.
     #[error("{}: tract could not {stage} the model: {cause:#}", path.display())]
     Tract {

@@ -27,10 +27,16 @@ use super::fira::{Command, Commands, Packet};
 pub enum OutputError {
     /// The socket or device refused them.
     #[error("sending commands: {0}")]
-    Io(#[from] io::Error),
+    Io(io::Error),
     /// The link is down.
     #[error("the command link is down: {0}")]
     Down(String),
+}
+
+impl From<io::Error> for OutputError {
+    fn from(e: io::Error) -> OutputError {
+        OutputError::Io(e)
+    }
 }
 
 /// Where wheel commands go.

@@ -37,6 +37,16 @@ use crate::sim::judging::{self, color_index};
 use crate::sim::physics::{NUM_ROBOTS, Physics, PhysicsConfig};
 use crate::sim::referee::{self as sim_referee, Referee, RefereeConfig};
 
+/// Why the server stopped serving: a socket failed.
+#[derive(Debug, thiserror::Error)]
+#[error("{what}: {cause}")]
+pub struct ServeError {
+    /// What the server was doing.
+    pub what: &'static str,
+    /// The socket's error.
+    pub cause: io::Error,
+}
+
 /// `coach sim-server` flags.
 #[derive(Debug, clap::Args)]
 pub struct SimServerArgs {
@@ -406,20 +416,22 @@ impl SimServer {
     }
 
     /// Serves the match until full time or until `stop` is set.
-    pub fn run(&mut self, stop: &AtomicBool) -> Result<ServerResult> {
+    pub fn run(&mut self, stop: &AtomicBool) -> Result<ServerResult, ServeError> {
+        let failed = |what: &'static str| move |cause| ServeError { what, cause };
         let started = Instant::now();
         let frame_wall = Duration::from_secs_f64(
             f64::from(self.settings.referee_config.frame_dt) / f64::from(self.settings.speed.max(1e-3)),
         );
         let mut buf = [0u8; MAX_DATAGRAM];
         self.call_restart(sim_referee::Restart { kicker: Some(TeamColor::Yellow), situation: Situation::KickOff })
-            .context("publishing the first kick-off")?;
+            .map_err(failed("publishing the first kick-off"))?;
         while !self.referee.finished() && !stop.load(Ordering::Relaxed) {
-            self.read_commands(&mut buf).context("reading commands")?;
-            self.read_placements(&mut buf).context("reading placements")?;
-            self.step().context("publishing a referee call")?;
+            self.read_commands(&mut buf).map_err(failed("reading commands"))?;
+            self.read_placements(&mut buf).map_err(failed("reading placements"))?;
+            self.step().map_err(failed("publishing a referee call"))?;
             self.frame += 1;
-            self.tx.send_to(&self.environment().encode_to_vec(), self.settings.vision).context("publishing vision")?;
+            let vision = self.environment().encode_to_vec();
+            self.tx.send_to(&vision, self.settings.vision).map_err(failed("publishing vision"))?;
             let due = started + frame_wall.mul_f64(self.frame as f64);
             if let Some(wait) = due.checked_duration_since(Instant::now()) {
                 std::thread::sleep(wait);
@@ -427,7 +439,7 @@ impl SimServer {
         }
         let finished = self.referee.finished();
         if finished {
-            self.publish_call(CallKind::Halt).context("publishing HALT")?;
+            self.publish_call(CallKind::Halt).map_err(failed("publishing HALT"))?;
         }
         let r = &self.referee;
         self.result = ServerResult {

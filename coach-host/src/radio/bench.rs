@@ -10,7 +10,7 @@
 use std::collections::HashMap;
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use coach_core::robot::WheelSpeeds;
 use coach_core::wire::{CommandFrame, WireMessage};
 use firmware_sim::StationConfig;
@@ -19,6 +19,7 @@ use serde::Serialize;
 
 use super::address::{MAX_BAUD, RadioAddress};
 use super::link::{LinkConfig, RadioLink};
+use super::run_error::RadioRunError;
 use crate::bench::measure::quantile;
 
 /// Arguments of `coach bench radio`.
@@ -74,8 +75,9 @@ pub struct RadioBenchReport {
 }
 
 /// Runs the benchmark: see the [module docs](self).
-pub fn measure(baud: u32, frames: u64, rate_hz: u32) -> Result<RadioBenchReport> {
-    let endpoint = PtyEndpoint::open().context("cannot make a pseudo-terminal pair")?;
+pub fn measure(baud: u32, frames: u64, rate_hz: u32) -> Result<RadioBenchReport, RadioRunError> {
+    let harness_failed = |what: &'static str| move |cause| RadioRunError::Harness { what, cause };
+    let endpoint = PtyEndpoint::open().map_err(harness_failed("cannot make a pseudo-terminal pair"))?;
     let address = RadioAddress::new(endpoint.device(), baud);
     let mut harness = Harness::new(StationConfig::default(), MonotonicClock::new());
     let (applied_tx, applied_rx) = crossbeam_channel::unbounded();
@@ -84,7 +86,7 @@ pub fn measure(baud: u32, frames: u64, rate_hz: u32) -> Result<RadioBenchReport>
             let _ = applied_tx.send((a.seq, Instant::now()));
         }
     });
-    let served = harness::spawn(endpoint, harness).context("cannot start the firmware-sim harness")?;
+    let served = harness::spawn(endpoint, harness).map_err(RadioRunError::Spawn)?;
     let link = RadioLink::open(&address, LinkConfig::default())?;
     let period = Duration::from_secs_f64(1.0 / f64::from(rate_hz.max(1)));
     let mut handed: HashMap<u16, Instant> = HashMap::new();
@@ -115,7 +117,7 @@ pub fn measure(baud: u32, frames: u64, rate_hz: u32) -> Result<RadioBenchReport>
     }
     let seconds = start.elapsed().as_secs_f64();
     let stats = link.close()?;
-    let station = served.close().context("the firmware-sim harness failed")?;
+    let station = served.close().map_err(harness_failed("the firmware-sim harness failed"))?;
     latencies.sort_unstable();
     let us = |d: Duration| d.as_secs_f64() * 1e6;
     let bytes_per_frame = bytes as f64 / frames.max(1) as f64;

@@ -75,16 +75,16 @@ impl Default for LinkConfig {
 #[derive(Debug, thiserror::Error)]
 pub enum LinkError {
     /// The port could not be opened or set up (8N1 at the address's baud rate).
-    #[error("cannot open the radio port {address}: {source}")]
+    #[error("cannot open the radio port {address}: {cause}")]
     Open {
         /// The address it was opened at.
         address: RadioAddress,
         /// What the serial layer said.
-        source: serialport::Error,
+        cause: serialport::Error,
     },
     /// The I/O thread could not be started.
     #[error("cannot start the radio I/O thread: {0}")]
-    Thread(#[source] io::Error),
+    Thread(io::Error),
     /// The I/O thread panicked.
     #[error("the radio I/O thread panicked")]
     ThreadPanicked,
@@ -147,8 +147,8 @@ impl RadioLink {
     /// Opens the port at `address` (8N1) and starts the I/O thread. Fails if the port cannot be
     /// opened now; once open, losing it is survived (see the [module docs](self)).
     pub fn open(address: &RadioAddress, config: LinkConfig) -> Result<RadioLink, LinkError> {
-        let port =
-            open_port(address, &config).map_err(|source| LinkError::Open { address: address.clone(), source })?;
+        let port = open_port(address, &config)
+            .map_err(|source| LinkError::Open { address: address.clone(), cause: source })?;
         tracing::info!(%address, "radio link connected");
         let queue = DropOldest::new(config.channel_capacity);
         let shared = Arc::new(Shared {

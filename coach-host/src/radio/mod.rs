@@ -50,8 +50,10 @@ pub mod bench;
 pub mod fault;
 pub mod link;
 pub mod replay;
+pub mod run_error;
 pub mod stats;
 
 pub use address::{AddressError, DEFAULT_BAUD, RadioAddress};
 pub use link::{LinkConfig, LinkError, RadioLink};
+pub use run_error::RadioRunError;
 pub use stats::{LinkState, LinkStats};

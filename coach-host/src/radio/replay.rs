@@ -11,12 +11,13 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use coach_core::wire::decode_command;
 use serde::Serialize;
 
 use super::address::RadioAddress;
 use super::link::{LinkConfig, RadioLink};
+use super::run_error::RadioRunError;
 use crate::recording::Recording;
 
 /// What a replay through the radio link measured; times in µs.
@@ -45,14 +46,15 @@ pub struct RadioReplayReport {
 }
 
 /// Replays the recording at `path` through a link to `address`, in real time.
-pub fn replay(path: &Path, address: &RadioAddress) -> Result<RadioReplayReport> {
-    let recording = Recording::open(path).with_context(|| format!("cannot read the recording {}", path.display()))?;
+pub fn replay(path: &Path, address: &RadioAddress) -> Result<RadioReplayReport, RadioRunError> {
+    let unreadable = |cause| RadioRunError::Recording { path: path.to_path_buf(), cause };
+    let recording = Recording::open(path).map_err(unreadable)?;
     let link = RadioLink::open(address, LinkConfig::default())?;
     let start = Instant::now();
     let (mut frames, mut commands, mut bad) = (0u64, 0u64, 0u64);
     let mut first_us = None;
     for frame in recording {
-        let frame = frame.with_context(|| format!("cannot read the recording {}", path.display()))?;
+        let frame = frame.map_err(unreadable)?;
         let origin = *first_us.get_or_insert(frame.time_us);
         let due = start + Duration::from_micros(frame.time_us.saturating_sub(origin));
         std::thread::sleep(due.saturating_duration_since(Instant::now()));

@@ -41,7 +41,7 @@ use crate::team::{Team, TeamOutput, TeamSpec};
 pub enum CheckError {
     /// The recording could not be opened or read.
     #[error("cannot read the recording: {0}")]
-    Recording(#[from] RecordingError),
+    Recording(RecordingError),
     /// It was recorded with another observation layout.
     #[error("recorded with observation version {recorded}, but this coach uses version {current}")]
     ObservationVersion {
@@ -96,6 +96,12 @@ pub enum CheckError {
         /// The team.
         color: TeamColor,
     },
+}
+
+impl From<RecordingError> for CheckError {
+    fn from(e: RecordingError) -> CheckError {
+        CheckError::Recording(e)
+    }
 }
 
 /// The first thing that came out differently.

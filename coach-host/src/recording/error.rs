@@ -8,10 +8,10 @@
 #[non_exhaustive]
 #[derive(Debug, thiserror::Error)]
 pub enum RecordingError {
-    /// Reading or writing the file failed (the I/O error is the source, printed once by a
-    /// chain of causes).
-    #[error("reading or writing the recording failed")]
-    Io(#[from] std::io::Error),
+    /// Reading or writing the file failed (the I/O error is in the message, not a source, so a
+    /// chain of causes prints it once).
+    #[error("reading or writing the recording failed: {0}")]
+    Io(std::io::Error),
     /// The file does not start with the recording magic bytes.
     #[error("not a coach recording (the file does not start with \"COACHREC\")")]
     NotARecording,
@@ -41,6 +41,12 @@ pub enum RecordingError {
         /// Its encoded length.
         len: usize,
     },
+}
+
+impl From<std::io::Error> for RecordingError {
+    fn from(e: std::io::Error) -> RecordingError {
+        RecordingError::Io(e)
+    }
 }
 
 /// Regression (hardening issue, defect 10): the I/O variant printed its source as its own

@@ -222,22 +222,22 @@ pub trait FrameSink: Send {
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
     /// A socket could not be opened.
-    #[error("opening {what} on {addr}: {source}")]
+    #[error("opening {what} on {addr}: {cause}")]
     Bind {
         /// Which socket.
         what: &'static str,
         /// Its address.
         addr: SocketAddrV4,
         /// Why.
-        source: io::Error,
+        cause: io::Error,
     },
     /// Reading a socket failed.
-    #[error("reading {what}: {source}")]
+    #[error("reading {what}: {cause}")]
     Read {
         /// Which socket.
         what: &'static str,
         /// Why.
-        source: io::Error,
+        cause: io::Error,
     },
     /// The stop command could not be sent at exit.
     #[error("sending the final stop command: {0}")]
@@ -275,7 +275,7 @@ pub struct Runner {
 }
 
 fn bind(what: &'static str, addr: SocketAddrV4, iface: Ipv4Addr) -> Result<UdpSocket, RunError> {
-    socket::receiver(addr, iface).map_err(|source| RunError::Bind { what, addr, source })
+    socket::receiver(addr, iface).map_err(|source| RunError::Bind { what, addr, cause: source })
 }
 
 fn is_timeout(e: &io::Error) -> bool {
@@ -286,15 +286,15 @@ impl Runner {
     /// Opens the sockets; nothing is sent yet.
     pub fn bind(settings: RunSettings, coach: Team, output: Box<dyn CommandOutput>) -> Result<Runner, RunError> {
         let vision = bind("the vision socket", settings.vision, settings.iface)?;
-        vision.set_read_timeout(Some(POLL)).map_err(|source| RunError::Read { what: "vision", source })?;
+        vision.set_read_timeout(Some(POLL)).map_err(|source| RunError::Read { what: "vision", cause: source })?;
         let (referee, placement_tx) = match settings.referee {
             Some(addr) => {
                 let rx = bind("the referee socket", addr, settings.iface)?;
-                rx.set_nonblocking(true).map_err(|source| RunError::Read { what: "referee", source })?;
+                rx.set_nonblocking(true).map_err(|source| RunError::Read { what: "referee", cause: source })?;
                 let tx = socket::sender(settings.iface).map_err(|source| RunError::Bind {
                     what: "the placement socket",
                     addr: settings.placements,
-                    source,
+                    cause: source,
                 })?;
                 (Some(rx), Some(tx))
             }
@@ -419,7 +419,7 @@ impl Runner {
                     }
                 }
                 Err(e) if is_timeout(&e) => {}
-                Err(source) => return Err(RunError::Read { what: "vision", source }),
+                Err(source) => return Err(RunError::Read { what: "vision", cause: source }),
             }
             self.check_idle();
             self.print_status();
@@ -467,7 +467,11 @@ impl Runner {
                 Some(world) => world,
                 None => return,
             },
-            _ => world,
+            Some(shown) => {
+                info!(side = ?shown.side, situation = ?shown.situation, "the referee's ball placement confirms our side");
+                world
+            }
+            None => world,
         };
         self.clock.on_frame(self.frame.step, ball, self.side, self.play == PlayState::Running);
         let info = self.match_info();
@@ -610,7 +614,7 @@ impl Runner {
             let n = match rx.recv(buf) {
                 Ok(n) => n,
                 Err(e) if is_timeout(&e) => return Ok(()),
-                Err(source) => return Err(RunError::Read { what: "referee", source }),
+                Err(source) => return Err(RunError::Read { what: "referee", cause: source }),
             };
             match RefereeCall::decode(buf.get(..n).unwrap_or(&[])) {
                 Ok(call) => self.on_call(&call),

@@ -132,7 +132,7 @@ fn write_card<C: Serialize>(run: &Run<'_, C>, summary: &TrainSummary, spec: &Mlp
         },
         "evaluation": serde_json::Value::Null,
     });
-    write_json_atomically(&paths.card, &card)
+    Ok(write_json_atomically(&paths.card, &card)?)
 }
 
 struct Run<'a, C> {

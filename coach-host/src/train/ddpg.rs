@@ -11,8 +11,8 @@ use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail, ensure};
-use candle_core::{Device, Tensor};
+use super::error::{Result, TrainError, require};
+use candle_core::Tensor;
 use candle_nn::{AdamW, Optimizer, ParamsAdamW};
 use coach_core::formation::{FORMATION_COUNT, Formation};
 use coach_core::observation::OBS_DIM;
@@ -169,24 +169,15 @@ fn save_checkpoint(path: &Path, nets: &Nets, state: &Checkpoint) -> Result<()> {
     tensors.extend(nets.critic.tensors("critic"));
     tensors.extend(nets.actor_target.tensors("actor_target"));
     tensors.extend(nets.critic_target.tensors("critic_target"));
-    candle_core::safetensors::save(&tensors, path.with_extension("ckpt.safetensors"))?;
-    super::run::write_json_atomically(&path.with_extension("ckpt.json"), &serde_json::to_value(state)?)
+    super::run::write_checkpoint(path, &tensors, state)
 }
 
 fn load_checkpoint(path: &Path, config: &DdpgConfig, nets: &Nets) -> Result<Checkpoint> {
-    let json = path.with_extension("ckpt.json");
-    let text = std::fs::read_to_string(&json).with_context(|| format!("reading the checkpoint {}", json.display()))?;
-    let state: Checkpoint =
-        serde_json::from_str(&text).with_context(|| format!("{} is not a coach-rl checkpoint", json.display()))?;
-    if state.algorithm != "ddpg" {
-        bail!("{} is a {} checkpoint, not a DDPG one", json.display(), state.algorithm);
-    }
+    let state: Checkpoint = super::run::read_checkpoint_state(path, "ddpg", |s: &Checkpoint| &s.algorithm)?;
     if state.config.hidden != config.hidden {
-        bail!("the checkpoint's networks have hidden layers {:?}, this run {:?}", state.config.hidden, config.hidden);
+        return Err(TrainError::HiddenLayers { found: state.config.hidden, expected: config.hidden.clone() });
     }
-    let weights = path.with_extension("ckpt.safetensors");
-    let tensors = candle_core::safetensors::load(&weights, &Device::Cpu)
-        .with_context(|| format!("reading the checkpoint weights {}", weights.display()))?;
+    let tensors = super::run::read_checkpoint_tensors(path)?;
     nets.actor.load(&tensors, "actor")?;
     nets.critic.load(&tensors, "critic")?;
     nets.actor_target.load(&tensors, "actor_target")?;
@@ -203,7 +194,7 @@ pub fn train(
     stop: &AtomicBool,
     bar: &ProgressBar,
 ) -> Result<TrainSummary> {
-    ensure!(config.envs >= 1 && config.batch_size >= 1, "envs and batch size must be at least 1");
+    require(config.envs >= 1 && config.batch_size >= 1, "envs and batch size must be at least 1")?;
     let opponents = Opponents::parse(&config.opponents)?;
     let mut init_rng = Pcg64Mcg::seed_from_u64(config.seed);
     let (actor, critic) = networks(config, &mut init_rng)?;

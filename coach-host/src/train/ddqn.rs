@@ -11,8 +11,8 @@ use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail, ensure};
-use candle_core::{DType, Device, Tensor};
+use super::error::{Result, TrainError, require};
+use candle_core::{DType, Tensor};
 use candle_nn::{AdamW, Optimizer, ParamsAdamW};
 use coach_core::formation::{FORMATION_COUNT, Formation};
 use coach_core::observation::OBS_DIM;
@@ -167,8 +167,7 @@ fn q_network(config: &DdqnConfig, rng: &mut Pcg64Mcg) -> Result<TrainableMlp> {
 fn save_checkpoint(path: &Path, online: &TrainableMlp, target: &TrainableMlp, state: &Checkpoint) -> Result<()> {
     let mut tensors = online.tensors("online");
     tensors.extend(target.tensors("target"));
-    candle_core::safetensors::save(&tensors, path.with_extension("ckpt.safetensors"))?;
-    super::run::write_json_atomically(&path.with_extension("ckpt.json"), &serde_json::to_value(state)?)
+    super::run::write_checkpoint(path, &tensors, state)
 }
 
 fn load_checkpoint(
@@ -177,19 +176,11 @@ fn load_checkpoint(
     online: &TrainableMlp,
     target: &TrainableMlp,
 ) -> Result<Checkpoint> {
-    let json = path.with_extension("ckpt.json");
-    let text = std::fs::read_to_string(&json).with_context(|| format!("reading the checkpoint {}", json.display()))?;
-    let state: Checkpoint =
-        serde_json::from_str(&text).with_context(|| format!("{} is not a coach-rl checkpoint", json.display()))?;
-    if state.algorithm != "ddqn" {
-        bail!("{} is a {} checkpoint, not a DDQN one", json.display(), state.algorithm);
-    }
+    let state: Checkpoint = super::run::read_checkpoint_state(path, "ddqn", |s: &Checkpoint| &s.algorithm)?;
     if state.config.hidden != config.hidden {
-        bail!("the checkpoint's network has hidden layers {:?}, this run {:?}", state.config.hidden, config.hidden);
+        return Err(TrainError::HiddenLayers { found: state.config.hidden, expected: config.hidden.clone() });
     }
-    let weights = path.with_extension("ckpt.safetensors");
-    let tensors = candle_core::safetensors::load(&weights, &Device::Cpu)
-        .with_context(|| format!("reading the checkpoint weights {}", weights.display()))?;
+    let tensors = super::run::read_checkpoint_tensors(path)?;
     online.load(&tensors, "online")?;
     target.load(&tensors, "target")?;
     Ok(state)
@@ -204,7 +195,7 @@ pub fn train(
     stop: &AtomicBool,
     bar: &ProgressBar,
 ) -> Result<TrainSummary> {
-    ensure!(config.envs >= 1 && config.batch_size >= 1, "envs and batch size must be at least 1");
+    require(config.envs >= 1 && config.batch_size >= 1, "envs and batch size must be at least 1")?;
     let opponents = Opponents::parse(&config.opponents)?;
     let mut init_rng = Pcg64Mcg::seed_from_u64(config.seed);
     let online = q_network(config, &mut init_rng)?;
@@ -365,7 +356,7 @@ mod tests {
 
     #[test]
     fn the_online_network_picks_and_the_target_network_values() {
-        let dev = &Device::Cpu;
+        let dev = &candle_core::Device::Cpu;
         let online_next = Tensor::new(&[[1.0f32, 5.0, 2.0], [9.0, 0.0, 1.0]], dev).unwrap();
         let target_next = Tensor::new(&[[10.0f32, 3.0, 20.0], [4.0, 8.0, 6.0]], dev).unwrap();
         let rewards = Tensor::new(&[1.0f32, -1.0], dev).unwrap();
@@ -378,7 +369,7 @@ mod tests {
 
     #[test]
     fn huber_is_quadratic_near_zero_and_linear_far_away() {
-        let dev = &Device::Cpu;
+        let dev = &candle_core::Device::Cpu;
         let p = Tensor::new(&[0.5f32, 3.0], dev).unwrap();
         let t = Tensor::new(&[0.0f32, 0.0], dev).unwrap();
         let l = huber(&p, &t, 1.0).unwrap().to_scalar::<f32>().unwrap();

@@ -5,6 +5,7 @@ pub mod command;
 pub mod ddpg;
 pub mod ddqn;
 pub mod env;
+pub mod error;
 pub mod net;
 pub mod replay;
 pub mod run;

@@ -7,7 +7,7 @@
 
 use std::collections::HashMap;
 
-use anyhow::{Context, Result, bail, ensure};
+use super::error::{Result, TrainError, require};
 use candle_core::{DType, Device, Tensor, Var};
 use rand::Rng;
 use rand_pcg::Pcg64Mcg;
@@ -31,7 +31,7 @@ impl TrainableMlp {
     /// A network with `dims` widths (input first) and one activation per layer, weights drawn
     /// uniformly in ±1/√fan_in as PyTorch's `Linear` does, from `rng`.
     pub fn new(dims: &[usize], activations: &[Activation], rng: &mut Pcg64Mcg) -> Result<TrainableMlp> {
-        ensure!(dims.len() >= 2 && activations.len() == dims.len() - 1, "an MLP needs n+1 widths for n activations");
+        require(dims.len() >= 2 && activations.len() == dims.len() - 1, "an MLP needs n+1 widths for n activations")?;
         let mut layers = Vec::new();
         for (pair, activation) in dims.windows(2).zip(activations) {
             let (fan_in, fan_out) = (pair[0], pair[1]);
@@ -84,7 +84,7 @@ impl TrainableMlp {
 
     /// `self ← τ·other + (1 − τ)·self` (a Polyak target update).
     pub fn soft_update(&self, other: &TrainableMlp, tau: f64) -> Result<()> {
-        ensure!(self.dims == other.dims, "networks of different shapes");
+        require(self.dims == other.dims, "networks of different shapes")?;
         for (mine, theirs) in self.vars().iter().zip(other.vars()) {
             let mixed = if tau >= 1.0 {
                 theirs.as_tensor().clone()
@@ -127,9 +127,13 @@ impl TrainableMlp {
         for (i, l) in self.layers.iter().enumerate() {
             for (name, var) in [("weight", &l.weight), ("bias", &l.bias)] {
                 let key = format!("{prefix}.{i}.{name}");
-                let t = map.get(&key).with_context(|| format!("the checkpoint has no tensor {key}"))?;
+                let Some(t) = map.get(&key) else { return Err(TrainError::MissingTensor(key)) };
                 if t.dims() != var.dims() || t.dtype() != DType::F32 {
-                    bail!("the checkpoint's {key} has shape {:?}, the network needs {:?}", t.dims(), var.dims());
+                    return Err(TrainError::TensorShape {
+                        key,
+                        found: t.dims().to_vec(),
+                        expected: var.dims().to_vec(),
+                    });
                 }
                 var.set(t)?;
             }

@@ -4,7 +4,7 @@
 //! `action_dim` floats (a formation index for DDQN, three tanh values for DDPG). When full, the
 //! oldest transition is overwritten.
 
-use anyhow::Result;
+use super::error::Result;
 use candle_core::{Device, Tensor};
 use rand::Rng;
 use rand_pcg::Pcg64Mcg;

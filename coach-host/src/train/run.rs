@@ -7,7 +7,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use anyhow::{Context, Result, bail};
+use serde::de::DeserializeOwned;
+
+use super::error::{Result, TrainError};
 use coach_core::formation::FORMATION_COUNT;
 use coach_core::reward::RewardTerms;
 use rand::Rng;
@@ -60,13 +62,18 @@ pub struct EpisodeLog {
 /// Appends one JSON object per episode to a log file, flushed after each line.
 pub struct EpisodeLogger {
     file: BufWriter<File>,
+    path: PathBuf,
 }
 
 impl EpisodeLogger {
     /// Opens `path`: a resumed run (`append`) continues its log, a new run starts it afresh.
     pub fn open(path: &Path, append: bool) -> Result<EpisodeLogger> {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+            std::fs::create_dir_all(dir).map_err(|cause| TrainError::Io {
+                what: "creating",
+                path: dir.into(),
+                cause,
+            })?;
         }
         let file = OpenOptions::new()
             .create(true)
@@ -74,16 +81,23 @@ impl EpisodeLogger {
             .write(true)
             .truncate(!append)
             .open(path)
-            .with_context(|| format!("opening the training log {}", path.display()))?;
-        Ok(EpisodeLogger { file: BufWriter::new(file) })
+            .map_err(|cause| TrainError::Io { what: "opening the training log", path: path.into(), cause })?;
+        Ok(EpisodeLogger { file: BufWriter::new(file), path: path.into() })
     }
 
     /// Writes and flushes one line.
     pub fn write(&mut self, entry: &EpisodeLog) -> Result<()> {
-        serde_json::to_writer(&mut self.file, entry)?;
-        self.file.write_all(b"\n")?;
-        self.file.flush()?;
-        Ok(())
+        let what = "writing the training log";
+        serde_json::to_writer(&mut self.file, entry).map_err(|cause| TrainError::Json {
+            what,
+            path: self.path.clone(),
+            cause,
+        })?;
+        self.file.write_all(b"\n").and_then(|()| self.file.flush()).map_err(|cause| TrainError::Io {
+            what,
+            path: self.path.clone(),
+            cause,
+        })
     }
 }
 
@@ -95,9 +109,9 @@ impl Opponents {
     /// Parses team names (`balanced`, `offensive`, ...).
     pub fn parse(names: &[String]) -> Result<Opponents> {
         if names.is_empty() {
-            bail!("training needs at least one opponent");
+            return Err(TrainError::Config("training needs at least one opponent".into()));
         }
-        let specs = names.iter().map(|n| n.parse::<TeamSpec>().map_err(anyhow::Error::from)).collect::<Result<_>>()?;
+        let specs = names.iter().map(|n| n.parse::<TeamSpec>().map_err(TrainError::Opponent)).collect::<Result<_>>()?;
         Ok(Opponents(specs))
     }
 
@@ -177,10 +191,63 @@ pub fn git_state() -> Option<GitState> {
 /// half-written file behind.
 pub fn write_json_atomically(path: &Path, value: &serde_json::Value) -> Result<()> {
     let tmp = path.with_extension("json.tmp");
-    std::fs::write(&tmp, serde_json::to_string_pretty(value)? + "\n")
-        .with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))?;
-    Ok(())
+    let text = serde_json::to_string_pretty(value).map_err(|cause| TrainError::Json {
+        what: "writing",
+        path: path.into(),
+        cause,
+    })?;
+    std::fs::write(&tmp, text + "\n").map_err(|cause| TrainError::Io { what: "writing", path: tmp.clone(), cause })?;
+    std::fs::rename(&tmp, path).map_err(|cause| TrainError::Io { what: "writing", path: path.into(), cause })
+}
+
+/// Writes a checkpoint: its tensors (`PATH.ckpt.safetensors`), then its state (`PATH.ckpt.json`).
+pub fn write_checkpoint<S: Serialize>(
+    path: &Path,
+    tensors: &std::collections::HashMap<String, candle_core::Tensor>,
+    state: &S,
+) -> Result<()> {
+    let weights = path.with_extension("ckpt.safetensors");
+    candle_core::safetensors::save(tensors, &weights).map_err(|e| {
+        let cause = std::io::Error::other(e.to_string());
+        TrainError::Io { what: "writing the checkpoint weights", path: weights, cause }
+    })?;
+    let json = path.with_extension("ckpt.json");
+    let value = serde_json::to_value(state).map_err(|cause| TrainError::Json {
+        what: "writing the checkpoint",
+        path: json.clone(),
+        cause,
+    })?;
+    write_json_atomically(&json, &value)
+}
+
+/// A checkpoint's state (`PATH.ckpt.json`) written by the trainer of `algorithm`.
+pub fn read_checkpoint_state<S: DeserializeOwned>(
+    path: &Path,
+    algorithm: &'static str,
+    found_algorithm: impl Fn(&S) -> &str,
+) -> Result<S> {
+    let json = path.with_extension("ckpt.json");
+    let text = std::fs::read_to_string(&json).map_err(|cause| TrainError::Io {
+        what: "reading the checkpoint",
+        path: json.clone(),
+        cause,
+    })?;
+    let state: S =
+        serde_json::from_str(&text).map_err(|cause| TrainError::NotACheckpoint { path: json.clone(), cause })?;
+    let found = found_algorithm(&state);
+    if found != algorithm {
+        return Err(TrainError::WrongAlgorithm { path: json, found: found.to_string(), expected: algorithm });
+    }
+    Ok(state)
+}
+
+/// A checkpoint's tensors (`PATH.ckpt.safetensors`).
+pub fn read_checkpoint_tensors(path: &Path) -> Result<std::collections::HashMap<String, candle_core::Tensor>> {
+    let weights = path.with_extension("ckpt.safetensors");
+    candle_core::safetensors::load(&weights, &candle_core::Device::Cpu).map_err(|e| {
+        let cause = std::io::Error::other(e.to_string());
+        TrainError::Io { what: "reading the checkpoint weights", path: weights, cause }
+    })
 }
 
 #[cfg(test)]

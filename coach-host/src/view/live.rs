@@ -119,7 +119,9 @@ impl LiveTimeline {
                 return Next::Closed;
             }
             let frames = &s.timeline.frames;
-            if let Some(batch) = frames.get(from..frames.len().min(from.saturating_add(BATCH))).filter(|b| !b.is_empty()) {
+            if let Some(batch) =
+                frames.get(from..frames.len().min(from.saturating_add(BATCH))).filter(|b| !b.is_empty())
+            {
                 return Next::Frames(batch.to_vec());
             }
             if s.finished {

@@ -50,20 +50,20 @@ pub enum ViewError {
         reason: String,
     },
     /// A file could not be read.
-    #[error("cannot read {}: {source}", path.display())]
+    #[error("cannot read {}: {cause}", path.display())]
     Read {
         /// The file.
         path: PathBuf,
         /// Why not.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// A file could not be written.
-    #[error("cannot write {}: {source}", path.display())]
+    #[error("cannot write {}: {cause}", path.display())]
     Write {
         /// The file.
         path: PathBuf,
         /// Why not.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// A file is neither a recording nor a timeline.
     #[error("{} is not a match recording or a viewer timeline: {reason}", path.display())]
@@ -74,22 +74,34 @@ pub enum ViewError {
         reason: String,
     },
     /// A recording could not be read.
-    #[error("cannot read the recording {}: {source}", path.display())]
+    #[error("cannot read the recording {}: {cause}", path.display())]
     Recording {
         /// The file.
         path: PathBuf,
         /// Why not.
-        source: crate::recording::RecordingError,
+        cause: crate::recording::RecordingError,
     },
     /// A timeline did not serialise.
     #[error("the timeline did not serialise: {0}")]
-    Json(#[from] serde_json::Error),
+    Json(serde_json::Error),
     /// The embedded page is not what the export expects.
     #[error("the embedded page is broken: {0}")]
     Template(&'static str),
     /// Another I/O failure (starting a thread).
-    #[error(transparent)]
-    Io(#[from] std::io::Error),
+    #[error("{0}")]
+    Io(std::io::Error),
+}
+
+impl From<serde_json::Error> for ViewError {
+    fn from(e: serde_json::Error) -> ViewError {
+        ViewError::Json(e)
+    }
+}
+
+impl From<std::io::Error> for ViewError {
+    fn from(e: std::io::Error) -> ViewError {
+        ViewError::Io(e)
+    }
 }
 
 /// `coach view`.
@@ -145,12 +157,12 @@ fn positive_speed(s: &str) -> Result<f64, String> {
 pub fn load_timeline(path: &Path) -> Result<Timeline, ViewError> {
     let mut magic = [0u8; crate::recording::MAGIC.len()];
     let read = std::fs::File::open(path).and_then(|mut f| std::io::Read::read(&mut f, &mut magic));
-    if read.map_err(|source| ViewError::Read { path: path.to_path_buf(), source })? == magic.len()
+    if read.map_err(|source| ViewError::Read { path: path.to_path_buf(), cause: source })? == magic.len()
         && magic == crate::recording::MAGIC
     {
         return Timeline::from_recording_file(path);
     }
-    let bytes = std::fs::read(path).map_err(|source| ViewError::Read { path: path.to_path_buf(), source })?;
+    let bytes = std::fs::read(path).map_err(|source| ViewError::Read { path: path.to_path_buf(), cause: source })?;
     let not = |reason: String| ViewError::NotATimeline { path: path.to_path_buf(), reason };
     let timeline: Timeline = serde_json::from_slice(&bytes).map_err(|e| not(e.to_string()))?;
     if timeline.version != timeline::TIMELINE_VERSION {
@@ -184,7 +196,7 @@ pub struct LiveMatch {
 
 /// Runs `coach play --view`: serves the viewer, plays one match at `args.view_speed` times real
 /// time into it, and returns when full time is called (the server goes on serving).
-pub fn play_live(config: MatchConfig, yellow: Team, blue: Team, args: &LiveArgs) -> Result<LiveMatch> {
+pub fn play_live(config: MatchConfig, yellow: Team, blue: Team, args: &LiveArgs) -> Result<LiveMatch, ViewError> {
     let mut m = Match::new(config, yellow, blue);
     let live = Arc::new(LiveTimeline::new(Timeline::for_match(&mut m)));
     let server = ViewServer::start(args.port, Source::Live(Arc::clone(&live)))?;
