@@ -39,7 +39,7 @@ fn printed_once<E: std::error::Error + Send + Sync + 'static>(err: E, cause: &st
 
 #[test]
 fn recording_errors_name_their_cause_once() {
-    let err = Recording::open(a_directory()).err().expect("a directory is not a recording");
+    let Err(err) = Recording::open(a_directory()) else { panic!("a directory is not a recording") };
     let text = printed_once(err, &io_cause());
     assert!(text.starts_with("reading or writing the recording failed: "), "{text}");
     let check = CheckError::from(RecordingError::from(std::fs::read(a_directory()).unwrap_err()));
@@ -48,23 +48,23 @@ fn recording_errors_name_their_cause_once() {
 
 #[test]
 fn model_errors_name_their_cause_once() {
-    let read = OwnedMlp::load(a_directory()).err().expect("a directory is not a model");
+    let Err(read) = OwnedMlp::load(a_directory()) else { panic!("a directory is not a model") };
     assert!(matches!(read, ModelError::Read { .. } | ModelError::NotOnnx { .. }), "{read:?}");
     printed_once(read, &io_cause());
-    let blob = OwnedMlp::from_blob(b"not a blob", Path::new("x.mlp")).err().expect("refused");
+    let Err(blob) = OwnedMlp::from_blob(b"not a blob", Path::new("x.mlp")) else { panic!("refused") };
     let text = printed_once(blob, "x.mlp");
     assert!(text.contains("not a usable compiled model"), "{text}");
 }
 
 #[test]
 fn training_and_figure_errors_name_their_cause_once() {
-    let log = EpisodeLogger::open(a_directory(), false).err().expect("a directory is not a log file");
+    let Err(log) = EpisodeLogger::open(a_directory(), false) else { panic!("a directory is not a log file") };
     assert!(matches!(log, TrainError::Io { .. }), "{log:?}");
     printed_once(log, &io_cause());
-    let figure = figures::read_log(a_directory()).err().expect("a directory is not a log");
+    let Err(figure) = figures::read_log(a_directory()) else { panic!("a directory is not a log") };
     assert!(matches!(figure, FigureError::ReadLog { .. }), "{figure:?}");
     printed_once(figure, &io_cause());
-    let card = card::read_card(a_directory()).err().expect("a directory is not a card");
+    let Err(card) = card::read_card(a_directory()) else { panic!("a directory is not a card") };
     assert!(matches!(card, CardError::Read { .. }), "{card:?}");
     printed_once(card, &io_cause());
 }
@@ -72,7 +72,7 @@ fn training_and_figure_errors_name_their_cause_once() {
 #[test]
 fn link_and_output_errors_name_their_cause_once() {
     let address: RadioAddress = "serial:/nonexistent/coach-radio@115200".parse().unwrap();
-    let err = RadioLink::open(&address, LinkConfig::default()).err().expect("no such port");
+    let Err(err) = RadioLink::open(&address, LinkConfig::default()) else { panic!("no such port") };
     let LinkError::Open { cause, .. } = &err else { panic!("{err:?}") };
     let cause = cause.to_string();
     printed_once(err, &cause);
