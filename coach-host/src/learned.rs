@@ -12,7 +12,7 @@ use coach_core::observation::Observation;
 use coach_core::policy::{Decision, Policy, PolicyError};
 
 use crate::model::spec::MlpSpec;
-use crate::model::{ModelError, Result, onnx};
+use crate::model::{ModelError, Result};
 
 /// A compiled, checked MLP that owns its weights.
 #[derive(Clone, Debug)]
@@ -38,12 +38,19 @@ impl OwnedMlp {
         OwnedMlp::from_blob(&blob, origin)
     }
 
-    /// Loads an ONNX model (or a compiled `.mlp` blob, by its extension).
+    /// Loads an ONNX model (or a compiled `.mlp` blob, by its extension). Without the `cli`
+    /// feature (no ONNX reader) only compiled blobs load; `coach model compile` makes them.
     pub fn load(path: &Path) -> Result<OwnedMlp> {
         if path.extension().is_some_and(|e| e == "mlp") {
             return OwnedMlp::from_blob(&crate::model::read_model_file(path)?, path);
         }
-        OwnedMlp::from_spec(&onnx::read_spec(path)?, path)
+        #[cfg(feature = "cli")]
+        return OwnedMlp::from_spec(&crate::model::onnx::read_spec(path)?, path);
+        #[cfg(not(feature = "cli"))]
+        Err(ModelError::Unsupported {
+            path: path.to_path_buf(),
+            detail: "this build reads compiled .mlp models only (make one with `coach model compile`)".into(),
+        })
     }
 
     /// The blob's header.

@@ -35,23 +35,33 @@
 //! `command` functions, `*/command.rs`) with their private helpers; inside the library it
 //! appears only as tract's own error type, in [`model::ModelError::Tract`].
 
+#[cfg(feature = "cli")]
 pub mod arg_values;
+#[cfg(feature = "cli")]
 pub mod bench;
+#[cfg(feature = "cli")]
 pub mod cli;
+#[cfg(feature = "cli")]
 pub mod eval;
+#[cfg(feature = "cli")]
 pub mod figures;
 pub mod learned;
 pub mod model;
 #[deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
+#[cfg(feature = "cli")]
 pub mod net;
 pub mod outcome;
 #[deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
+#[cfg(feature = "cli")]
 pub mod radio;
 #[deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
+#[cfg(feature = "cli")]
 pub mod recording;
+#[cfg(feature = "cli")]
 pub mod run;
 pub mod sim;
 pub mod team;
 pub mod train;
 #[deny(clippy::unwrap_used, clippy::expect_used, clippy::panic, clippy::indexing_slicing)]
+#[cfg(feature = "cli")]
 pub mod view;

@@ -12,16 +12,22 @@
 //! Every failure on a bad file (missing, truncated, not ONNX, unsupported ops, wrong shapes,
 //! wrong observation version) is a [`ModelError`] naming the file and the problem, never a panic.
 
+#[cfg(feature = "cli")]
 pub mod command;
+#[cfg(feature = "cli")]
 pub mod onnx;
 pub mod spec;
+#[cfg(feature = "cli")]
 pub mod summary;
+#[cfg(feature = "cli")]
 pub mod tract_policy;
 
 use std::path::PathBuf;
 
+#[cfg(feature = "cli")]
 pub use command::ModelCommand;
 pub use spec::{Activation, DenseLayer, Mapping, MlpSpec, SpecError};
+#[cfg(feature = "cli")]
 pub use tract_policy::TractPolicy;
 
 /// The largest model file read, bytes: far above any coach network (the shipped ones are about

@@ -1,11 +1,18 @@
 //! Learning the coach: the training environment, one trainer per algorithm (Double DQN, DDPG),
 //! and what they share (networks, replay, logs, checkpoints).
 
+#[cfg(feature = "cli")]
 pub mod command;
+#[cfg(feature = "cli")]
 pub mod ddpg;
+#[cfg(feature = "cli")]
 pub mod ddqn;
 pub mod env;
+#[cfg(feature = "cli")]
 pub mod error;
+#[cfg(feature = "cli")]
 pub mod net;
+#[cfg(feature = "cli")]
 pub mod replay;
+#[cfg(feature = "cli")]
 pub mod run;
