@@ -83,6 +83,63 @@ pub struct StepInfo {
     pub frames: u32,
 }
 
+impl StepInfo {
+    /// Adds one frame's outcome.
+    pub fn add_frame(&mut self, (terms, events): &(RewardTerms, FrameEvents)) {
+        self.terms.add(terms);
+        self.goals_for += u16::from(events.goals_scored);
+        self.goals_against += u16::from(events.goals_conceded);
+        self.penalties += u16::from(events.penalties_committed);
+        self.frames += 1;
+    }
+}
+
+/// One team's side of the match just before a frame: the referee's counts and the ball where
+/// the team sees it.
+#[derive(Clone, Copy, Debug)]
+pub struct FrameStart {
+    team: TeamColor,
+    goals_for: u16,
+    goals_against: u16,
+    penalties: u16,
+    faults: u16,
+    ball: Option<coach_core::field::Vec2>,
+}
+
+impl FrameStart {
+    /// Team `team`'s side of `game` now.
+    pub fn of(game: &Match, team: TeamColor) -> FrameStart {
+        let referee = game.referee();
+        FrameStart {
+            team,
+            goals_for: referee.goals(team),
+            goals_against: referee.goals(team.other()),
+            penalties: referee.penalties(team),
+            faults: referee.attack_faults(team),
+            ball: game.world(team).map(|w| w.ball.pos),
+        }
+    }
+
+    /// What the frame just played earned the team: coach-core's reward terms and the events
+    /// behind them. A restart teleports the ball, which is no progress of the team's.
+    pub fn outcome(&self, weights: &RewardWeights, game: &Match, restart: bool) -> (RewardTerms, FrameEvents) {
+        let referee = game.referee();
+        let counted = |now: u16, then: u16| u8::try_from(now.saturating_sub(then)).unwrap_or(u8::MAX);
+        let events = FrameEvents {
+            goals_scored: counted(referee.goals(self.team), self.goals_for),
+            goals_conceded: counted(referee.goals(self.team.other()), self.goals_against),
+            penalties_committed: counted(referee.penalties(self.team), self.penalties),
+            attack_faults: counted(referee.attack_faults(self.team), self.faults),
+        };
+        let (from, to) = match (restart, self.ball, game.world(self.team)) {
+            (false, Some(b), Some(w)) => (b, w.ball.pos),
+            _ => (Default::default(), Default::default()),
+        };
+        let dt = referee.config().frame_dt;
+        (reward::frame_reward(weights, from, to, dt, events), events)
+    }
+}
+
 /// The result of one step.
 #[derive(Clone, Debug)]
 pub struct Step {
@@ -196,32 +253,10 @@ impl CoachEnv {
         let mut info = StepInfo::default();
         // The step's first frame is the learner's decision: it puts `formation` in force.
         info.terms.add(&reward::role_change_reward(&self.config.reward, in_force, formation));
-        let dt = self.game.referee().config().frame_dt;
         while !self.over() {
-            let referee = self.game.referee();
-            let before =
-                (referee.goals(me), referee.goals(me.other()), referee.penalties(me), referee.attack_faults(me));
-            let ball_before = self.game.world(me).map(|w| w.ball.pos);
-            let restart = self.game.step();
-            let referee = self.game.referee();
-            let events = FrameEvents {
-                goals_scored: (referee.goals(me) - before.0) as u8,
-                goals_conceded: (referee.goals(me.other()) - before.1) as u8,
-                penalties_committed: (referee.penalties(me) - before.2) as u8,
-                attack_faults: (referee.attack_faults(me) - before.3) as u8,
-            };
-            let world = self.game.world(me);
-            // A restart teleports the ball: that is no progress of the learner's.
-            let (from, to) = match (restart, ball_before, world) {
-                (None, Some(b), Some(w)) => (b, w.ball.pos),
-                _ => (Default::default(), Default::default()),
-            };
-            let terms = reward::frame_reward(&self.config.reward, from, to, dt, events);
-            info.terms.add(&terms);
-            info.goals_for += u16::from(events.goals_scored);
-            info.goals_against += u16::from(events.goals_conceded);
-            info.penalties += u16::from(events.penalties_committed);
-            info.frames += 1;
+            let before = FrameStart::of(&self.game, me);
+            let restart = self.game.step().is_some();
+            info.add_frame(&before.outcome(&self.config.reward, &self.game, restart));
             if self.game.team(me).coach().decision_due() {
                 break;
             }

@@ -16,3 +16,4 @@ pub mod net;
 pub mod replay;
 #[cfg(feature = "cli")]
 pub mod run;
+pub mod self_play;

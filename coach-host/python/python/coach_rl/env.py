@@ -1,0 +1,67 @@
+"""``CoachRL-v0``: one coach-rl match as a gymnasium environment.
+
+The learner chooses its team's formation once a decision interval (60 frames, one a second, by
+default); its three robots then play the roles through coach-core's skills until the next
+decision. The opponent is a team named as on the ``coach`` command line (``balanced``,
+``offensive``, ``heavily-offensive``, ``ball-coach``, ``formation:GDA``, ``onnx:PATH.mlp``).
+Matches end only by the clock, so an episode ends with ``truncated`` and never ``terminated``.
+The learner plays yellow for even episode seeds and blue for odd ones.
+"""
+
+from typing import Any, Optional
+
+import gymnasium
+import numpy as np
+
+from . import _native
+from .spaces import action_space, observation_space
+
+
+class CoachRLEnv(gymnasium.Env):
+    """See the module docstring. ``info`` holds the step's goals for and against, penalties
+    committed, frames played, the learner's colour and the reward by term."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 1}
+
+    def __init__(
+        self,
+        opponent: str = "balanced",
+        episode: str = "match",
+        action: str = "discrete",
+        render_mode: Optional[str] = None,
+        half_secs: float = 300.0,
+        decision_frames: int = 60,
+    ):
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be None or 'rgb_array', not {render_mode!r}")
+        self.render_mode = render_mode
+        self._native = _native.Env(opponent, episode, action, half_secs, decision_frames)
+        self.observation_space = observation_space()
+        self.action_space = action_space(action)
+        self._continuous = action == "continuous"
+        self.metadata = dict(self.metadata, render_fps=max(1, round(60 / decision_frames)))
+
+    def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
+        super().reset(seed=seed)
+        if seed is None and not hasattr(self, "_started"):
+            seed = int(self.np_random.integers(0, 2**63))
+        self._started = True
+        obs = self._native.reset(seed)
+        return obs, {"learner": self._native.learner()}
+
+    def step(self, action: Any):
+        if self._continuous:
+            action = np.asarray(action, dtype=np.float32).reshape(3)
+        else:
+            action = int(action)
+        obs, reward, truncated, info = self._native.step(action)
+        return obs, float(reward), False, truncated, info
+
+    def render(self):
+        if self.render_mode == "rgb_array":
+            return self._native.render()
+        return None
+
+    def score(self):
+        """The score so far: (learner, opponent)."""
+        return self._native.score()

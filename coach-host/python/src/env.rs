@@ -1,0 +1,118 @@
+//! `Env`: one [`CoachEnv`] (the learner against one opponent) for the gymnasium wrapper.
+
+use coach_core::formation::Formation;
+use coach_core::world::TeamColor;
+use coach_host::team::TeamSpec;
+use coach_host::train::env::{CoachEnv, EnvConfig};
+use numpy::{PyArray1, PyArray3, PyReadonlyArray1};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::{
+    ActionKind, continuous_formation, discrete_formation, env_config, episode_seed, info_dict, parse_opponent,
+};
+
+/// The learner's colour, as Python sees it.
+pub fn color_name(color: TeamColor) -> &'static str {
+    match color {
+        TeamColor::Yellow => "yellow",
+        TeamColor::Blue => "blue",
+    }
+}
+
+/// A step as Python gets it: observation, reward, truncated, info.
+type StepResult<'py> = (Bound<'py, PyArray1<f32>>, f32, bool, Bound<'py, PyDict>);
+
+/// One coach-rl match as a reinforcement-learning task (see `coach_rl.CoachRLEnv`).
+#[pyclass(module = "coach_rl._native")]
+pub struct Env {
+    config: EnvConfig,
+    opponent: TeamSpec,
+    action: ActionKind,
+    env: Option<CoachEnv>,
+    base_seed: u64,
+    episodes: u64,
+}
+
+impl Env {
+    fn formation(&self, action: &Bound<'_, PyAny>) -> PyResult<Formation> {
+        match self.action {
+            ActionKind::Discrete => discrete_formation(action.extract::<i64>()?),
+            ActionKind::Continuous => {
+                let values: PyReadonlyArray1<'_, f32> = action.extract()?;
+                continuous_formation(values.as_slice()?)
+            }
+        }
+    }
+
+    fn started(&self) -> PyResult<&CoachEnv> {
+        self.env.as_ref().ok_or_else(|| PyValueError::new_err("call reset() before step() or render()"))
+    }
+}
+
+#[pymethods]
+impl Env {
+    /// `opponent` as on the command line; `episode` "match" or "half"; `action` "discrete" or
+    /// "continuous".
+    #[new]
+    #[pyo3(signature = (opponent = "balanced", episode = "match", action = "discrete", half_secs = 300.0, decision_frames = 60))]
+    fn new(opponent: &str, episode: &str, action: &str, half_secs: f32, decision_frames: u32) -> PyResult<Env> {
+        Ok(Env {
+            config: env_config(episode, half_secs, decision_frames)?,
+            opponent: parse_opponent(opponent)?,
+            action: ActionKind::parse(action)?,
+            env: None,
+            base_seed: 0,
+            episodes: 0,
+        })
+    }
+
+    /// Starts an episode; a seed starts the sequence of episode seeds over from it, `None`
+    /// continues it. Returns the first observation.
+    #[pyo3(signature = (seed = None))]
+    fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> Bound<'py, PyArray1<f32>> {
+        if let Some(seed) = seed {
+            (self.base_seed, self.episodes) = (seed, 0);
+        }
+        let seed = episode_seed(self.base_seed, self.episodes);
+        self.episodes += 1;
+        let obs = match self.env.as_mut() {
+            Some(env) => env.reset(seed, &self.opponent),
+            None => {
+                let (env, obs) = CoachEnv::new(self.config.clone(), seed, &self.opponent);
+                self.env = Some(env);
+                obs
+            }
+        };
+        PyArray1::from_slice(py, &obs)
+    }
+
+    /// One decision interval: returns (observation, reward, truncated, info).
+    fn step<'py>(&mut self, py: Python<'py>, action: &Bound<'py, PyAny>) -> PyResult<StepResult<'py>> {
+        let formation = self.formation(action)?;
+        let Some(env) = self.env.as_mut() else { return Err(PyValueError::new_err("call reset() before step()")) };
+        let step = py.detach(|| env.step(formation));
+        let learner = color_name(env.learner());
+        Ok((PyArray1::from_slice(py, &step.obs), step.reward, step.truncated, info_dict(py, &step.info, learner)?))
+    }
+
+    /// The learner's colour this episode ("yellow" or "blue").
+    fn learner(&self) -> PyResult<&'static str> {
+        Ok(color_name(self.started()?.learner()))
+    }
+
+    /// The score so far, (learner, opponent).
+    fn score(&self) -> PyResult<(u16, u16)> {
+        let env = self.started()?;
+        let referee = env.game().referee();
+        Ok((referee.goals(env.learner()), referee.goals(env.learner().other())))
+    }
+
+    /// The field from above as an RGB image (height, width, 3), `width` pixels wide.
+    #[pyo3(signature = (width = 480))]
+    fn render<'py>(&self, py: Python<'py>, width: u32) -> PyResult<Bound<'py, PyArray3<u8>>> {
+        let env = self.started()?;
+        crate::render::field_image(py, env.game().raw_frame(), width)
+    }
+}

@@ -1,0 +1,81 @@
+"""CoachRL-v0 as gymnasium sees it: its own checker, determinism, the spaces and bad input."""
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import coach_rl
+
+
+def test_gymnasium_check_env_passes_for_both_action_kinds(short):
+    for action in ("discrete", "continuous"):
+        env = gymnasium.make("CoachRL-v0", action=action, render_mode="rgb_array", **short)
+        check_env(env.unwrapped, skip_render_check=False)
+
+
+def test_a_seeded_reset_replays_the_same_episode(short):
+    env = gymnasium.make("CoachRL-v0", **short)
+
+    def play(seed):
+        obs, _ = env.reset(seed=seed)
+        out = [obs.copy()]
+        for k in range(3):
+            obs, reward, terminated, truncated, info = env.step(k)
+            out += [obs.copy(), np.float32(reward)]
+        return out
+
+    a, b = play(5), play(5)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b))
+    assert not np.array_equal(play(6)[1], a[1])
+
+
+def test_steps_carry_the_info_the_issue_names(short):
+    env = gymnasium.make("CoachRL-v0", opponent="ball-coach", **short)
+    obs, info = env.reset(seed=2)
+    assert obs.shape == (coach_rl.OBS_DIM,) and obs.dtype == np.float32
+    assert info["learner"] == "yellow"
+    total, truncated, steps = 0.0, False, 0
+    while not truncated:
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        assert terminated is False
+        assert set(info) >= {"goals_for", "goals_against", "penalties", "frames", "reward_terms"}
+        assert abs(sum(info["reward_terms"].values()) - reward) < 1e-4
+        total += reward
+        steps += 1
+    assert steps == 4, "one decision a second in a 4 s half"
+    assert env.unwrapped.score()[0] >= 0
+
+
+def test_render_draws_the_field():
+    env = gymnasium.make("CoachRL-v0", render_mode="rgb_array")
+    env.reset(seed=1)
+    img = env.render()
+    assert img.dtype == np.uint8 and img.ndim == 3 and img.shape[2] == 3 and img.shape[1] == 480
+    assert len(np.unique(img.reshape(-1, 3), axis=0)) >= 5, "field, lines, goals, both teams and the ball"
+
+
+def test_bad_input_raises_value_error_not_a_crash(short):
+    with pytest.raises(ValueError, match="opponent|unknown|team"):
+        gymnasium.make("CoachRL-v0", opponent="nobody")
+    with pytest.raises(ValueError, match="episode"):
+        gymnasium.make("CoachRL-v0", episode="forever")
+    with pytest.raises(ValueError, match="mlp"):
+        gymnasium.make("CoachRL-v0", opponent="onnx:models/ddpg.onnx")
+    env = gymnasium.make("CoachRL-v0", **short)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="0..27"):
+        env.step(27)
+    cont = gymnasium.make("CoachRL-v0", action="continuous", **short)
+    cont.reset(seed=0)
+    with pytest.raises(ValueError, match="finite"):
+        cont.step(np.array([np.nan, 0.0, 0.0], dtype=np.float32))
+
+
+def test_a_shipped_compiled_model_plays_as_the_opponent(short):
+    from conftest import REPO
+
+    blob = REPO / "models" / "ddpg.mlp"
+    env = gymnasium.make("CoachRL-v0", opponent=f"onnx:{blob}", **short)
+    env.reset(seed=0)
+    env.step(0)
