@@ -5,7 +5,8 @@
 Each vector step is one decision of each sub-environment (60 simulated frames: physics, both
 teams' coach loops and skills, the referee), so steps a second x num_envs is directly comparable
 with `coach bench sim`'s frames a second / 60, the same work in a Rust loop on one core. Whole
-matches (300 s halves), random discrete actions, against `balanced`.
+matches (300 s halves), random discrete actions, against `balanced`, with ``copy=False`` (the
+arrays handed back as they are; the default copies them, a few microseconds a step).
 """
 
 import argparse
@@ -22,7 +23,7 @@ import coach_rl  # noqa: F401
 
 def measure(num_envs: int, threads: int, seconds: float) -> float:
     envs = gymnasium.make_vec(
-        "CoachRL-v0", num_envs=num_envs, vectorization_mode="vector_entry_point", threads=threads
+        "CoachRL-v0", num_envs=num_envs, vectorization_mode="vector_entry_point", threads=threads, copy=False
     )
     envs.reset(seed=0)
     rng = np.random.default_rng(0)

@@ -52,16 +52,16 @@ def test_sub_environment_i_is_the_single_environment_with_seed_plus_i_across_aut
         assert resets == 2, "4-step halves: two autoresets in 11 steps"
 
 
-def test_the_arrays_a_step_returns_are_reused_unless_copy_is_asked_for(short):
-    envs = gymnasium.make_vec("CoachRL-v0", num_envs=2, vectorization_mode="vector_entry_point", **short)
+def test_the_arrays_a_step_returns_are_reused_with_copy_false_and_copied_by_default(short):
+    envs = gymnasium.make_vec(
+        "CoachRL-v0", num_envs=2, vectorization_mode="vector_entry_point", copy=False, **short
+    )
     envs.reset(seed=0)
     first = envs.step(np.zeros(2, dtype=np.int64))
     second = envs.step(np.ones(2, dtype=np.int64))
     for a, b in zip(first[:4], second[:4]):
         assert a is b
-    copying = gymnasium.make_vec(
-        "CoachRL-v0", num_envs=2, vectorization_mode="vector_entry_point", copy=True, **short
-    )
+    copying = gymnasium.make_vec("CoachRL-v0", num_envs=2, vectorization_mode="vector_entry_point", **short)
     copying.reset(seed=0)
     a, b = copying.step(np.zeros(2, dtype=np.int64)), copying.step(np.zeros(2, dtype=np.int64))
     assert not np.shares_memory(a[0], b[0])

@@ -2,10 +2,12 @@
 
 Made by ``gymnasium.make_vec("CoachRL-v0", num_envs=N, vectorization_mode="vector_entry_point")``.
 Every step runs all sub-environments on the environment's own thread pool with the GIL
-released, and writes into arrays allocated once: with ``copy=False`` (the default) the arrays a
-step returns are the same objects every step, overwritten by the next one, so copy what you
-keep. Autoreset is gymnasium's NEXT_STEP. Sub-environment ``i`` of ``reset(seed=s)`` plays the
-episodes a single ``CoachRL-v0`` reset with ``s + i`` plays.
+released, and writes into arrays allocated once. By default (``copy=True``, as gymnasium's own
+vector environments) a step returns copies of them; with ``copy=False`` it returns the arrays
+themselves, the same objects every step, overwritten by the next one: no copy, but whatever keeps
+them (a replay buffer, RLlib's episodes) must copy them first. Autoreset is gymnasium's
+NEXT_STEP. Sub-environment ``i`` of ``reset(seed=s)`` plays the episodes a single ``CoachRL-v0``
+reset with ``s + i`` plays.
 """
 
 from typing import Optional
@@ -37,7 +39,7 @@ class CoachRLVectorEnv(gymnasium.vector.VectorEnv):
         half_secs: float = 300.0,
         decision_frames: int = 60,
         threads: int = 0,
-        copy: bool = False,
+        copy: bool = True,
         render_mode: Optional[str] = None,
     ):
         if render_mode is not None:
