@@ -213,7 +213,7 @@ fn base_name(policy: &TeamSpec) -> String {
     }
 }
 
-/// The names of the policies of one run, in order: [`base_name`] each, with `-2`, `-3`, … added
+/// The names of the policies of one run, in order: each one's base name (an ONNX model's file stem, else the team's name), with `-2`, `-3`, … added
 /// to a name already taken, so that no two policies' files collide.
 pub fn policy_names(policies: &[TeamSpec]) -> Vec<String> {
     let mut names: Vec<String> = Vec::with_capacity(policies.len());

@@ -68,7 +68,8 @@ fn wait_for(link: &RadioLink, what: &str, cond: impl Fn(&coach_host::radio::Link
 
 fn scratch_dir(name: &str) -> PathBuf {
     // Under the target directory, not /tmp: the tests leave their pseudo-terminal links there.
-    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("serial-loop-{}-{name}", std::process::id()));
+    let dir =
+        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("serial-loop-{}-{name}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("scratch dir");
     dir
 }

@@ -7,7 +7,7 @@
 //! | [`link`] | [`RadioLink`]: the port, its I/O thread, reconnection |
 //! | [`stats`] | [`LinkStats`] and [`LinkState`]: sequence numbers, round trips, losses, quality |
 //! | [`fault`] | seeded fault injection: bit flips, dropped and duplicated bytes, split writes |
-//! | [`bench`] | `coach bench radio`: frame-to-applied latency through firmware-sim on a pseudo-terminal |
+//! | [`bench`](mod@bench) | `coach bench radio`: frame-to-applied latency through firmware-sim on a pseudo-terminal |
 //! | [`replay`] | `coach replay FILE --radio serial:PATH`: a recording in real time through the link |
 //!
 //! The API the control loop uses:

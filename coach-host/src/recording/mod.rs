@@ -4,12 +4,12 @@
 //!
 //! | file | what it is |
 //! |---|---|
-//! | [`format`] | the records ([`Header`], [`FrameRecord`], [`TeamRecord`]) and the byte layout |
+//! | [`format`](mod@format) | the records ([`Header`], [`FrameRecord`], [`TeamRecord`]) and the byte layout |
 //! | [`writer`] | [`RecordingWriter`]: appends records, flushing each frame |
 //! | [`reader`] | [`Recording`]: the header, then the frames as an iterator; damaged records skipped and counted |
 //! | [`run_event`] | [`RunEvent`]: what a live run records beside its frames |
 //! | [`recorder`] | [`MatchRecorder`]: a simulated match, frame by frame, into records |
-//! | [`check`] | `coach replay FILE --check`: fresh controllers must answer identically |
+//! | [`check`](mod@check) | `coach replay FILE --check`: fresh controllers must answer identically |
 //! | [`command`] | the `coach replay` command |
 //!
 //! # Reading a recording

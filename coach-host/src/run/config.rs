@@ -43,7 +43,7 @@ pub struct RunArgs {
     /// Commands to FIRASim: firasim (127.0.0.1:20011) or firasim://ADDR:PORT.
     #[arg(long)]
     pub commands: Option<String>,
-    /// Commands over the serial radio: serial:PATH[@BAUD].
+    /// Commands over the serial radio: `serial:PATH[@BAUD]`.
     #[arg(long)]
     pub radio: Option<String>,
     /// The team: balanced, offensive, heavily-offensive, ball-coach, formation:XYZ or onnx:PATH.

@@ -11,7 +11,7 @@
 //! | [`radio_output`] | the serial radio as a command output |
 //! | [`record`] | `--record FILE`: the loop's frames, calls and commands as a recording |
 //! | [`view`] | `--view [--port P]`: the running match streamed to the browser viewer |
-//! | [`bench`] | `coach bench run`: vision datagram in → command datagram out, over loopback |
+//! | [`bench`](mod@bench) | `coach bench run`: vision datagram in → command datagram out, over loopback |
 //!
 //! Ctrl-C and SIGTERM end the loop cleanly: the robots get a stop command before the process
 //! exits.

@@ -6,7 +6,7 @@
 //! [`RUN_SOURCE`] and our team as its one coached team (colour, spec, model fingerprint). Each
 //! frame that became commands is one record, flushed at once: its number (from 0), the time in
 //! microseconds since the loop started, the vision frame as received (already validated into the
-//! world the coach saw), and our team's [`TeamRecord`]: the match info, the decision, the
+//! world the coach saw), and our team's [`TeamRecord`](crate::recording::TeamRecord): the match info, the decision, the
 //! formation, the wheel commands sent, and the radio frame of that command with its sequence
 //! number. With the serial radio and a [`SentLog`] ([`RunRecorder::set_sent_log`]) these are the
 //! number the link gave the frame and the frame's bytes as handed to the link (which writes them
