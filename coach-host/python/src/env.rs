@@ -1,17 +1,14 @@
 //! `Env`: one [`CoachEnv`] (the learner against one opponent) for the gymnasium wrapper.
 
-use coach_core::formation::Formation;
 use coach_core::world::TeamColor;
 use coach_host::team::TeamSpec;
 use coach_host::train::env::{CoachEnv, EnvConfig};
-use numpy::{PyArray1, PyArray3, PyReadonlyArray1};
+use numpy::{PyArray1, PyArray3};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::{
-    ActionKind, continuous_formation, discrete_formation, env_config, episode_seed, info_dict, parse_opponent,
-};
+use crate::{ActionKind, env_config, episode_seed, info_dict, parse_opponent};
 
 /// The learner's colour, as Python sees it.
 pub fn color_name(color: TeamColor) -> &'static str {
@@ -36,16 +33,6 @@ pub struct Env {
 }
 
 impl Env {
-    fn formation(&self, action: &Bound<'_, PyAny>) -> PyResult<Formation> {
-        match self.action {
-            ActionKind::Discrete => discrete_formation(action.extract::<i64>()?),
-            ActionKind::Continuous => {
-                let values: PyReadonlyArray1<'_, f32> = action.extract()?;
-                continuous_formation(values.as_slice()?)
-            }
-        }
-    }
-
     fn started(&self) -> PyResult<&CoachEnv> {
         self.env.as_ref().ok_or_else(|| PyValueError::new_err("call reset() before step() or render()"))
     }
@@ -90,7 +77,7 @@ impl Env {
 
     /// One decision interval: returns (observation, reward, truncated, info).
     fn step<'py>(&mut self, py: Python<'py>, action: &Bound<'py, PyAny>) -> PyResult<StepResult<'py>> {
-        let formation = self.formation(action)?;
+        let formation = self.action.formation(action)?;
         let Some(env) = self.env.as_mut() else { return Err(PyValueError::new_err("call reset() before step()")) };
         let step = py.detach(|| env.step(formation));
         let learner = color_name(env.learner());

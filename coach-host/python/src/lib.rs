@@ -53,6 +53,19 @@ impl ActionKind {
     }
 }
 
+impl ActionKind {
+    /// The formation one Python action names: an int, or an array of 3 float32.
+    pub fn formation(self, action: &Bound<'_, PyAny>) -> PyResult<Formation> {
+        match self {
+            ActionKind::Discrete => discrete_formation(action.extract::<i64>()?),
+            ActionKind::Continuous => {
+                let values: numpy::PyReadonlyArray1<'_, f32> = action.extract()?;
+                continuous_formation(values.as_slice()?)
+            }
+        }
+    }
+}
+
 /// The formation a discrete action names.
 pub fn discrete_formation(action: i64) -> PyResult<Formation> {
     u8::try_from(action)

@@ -1,15 +1,14 @@
 //! `SelfPlay`: coach-host's [`SelfPlayEnv`], yellow's coach against blue's, for the PettingZoo
 //! wrapper.
 
-use coach_core::formation::Formation;
 use coach_host::train::env::EnvConfig;
 use coach_host::train::self_play::SelfPlayEnv;
-use numpy::{PyArray1, PyArray3, PyReadonlyArray1};
+use numpy::{PyArray1, PyArray3};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::{ActionKind, continuous_formation, discrete_formation, env_config, episode_seed, info_dict};
+use crate::{ActionKind, env_config, episode_seed, info_dict};
 
 type Observations<'py> = (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f32>>);
 
@@ -21,18 +20,6 @@ pub struct SelfPlay {
     env: Option<SelfPlayEnv>,
     base_seed: u64,
     episodes: u64,
-}
-
-impl SelfPlay {
-    fn formation(&self, action: &Bound<'_, PyAny>) -> PyResult<Formation> {
-        match self.action {
-            ActionKind::Discrete => discrete_formation(action.extract::<i64>()?),
-            ActionKind::Continuous => {
-                let values: PyReadonlyArray1<'_, f32> = action.extract()?;
-                continuous_formation(values.as_slice()?)
-            }
-        }
-    }
 }
 
 #[pymethods]
@@ -86,7 +73,7 @@ impl SelfPlay {
         Bound<'py, PyDict>,
         Bound<'py, PyDict>,
     )> {
-        let formations = [self.formation(yellow)?, self.formation(blue)?];
+        let formations = [self.action.formation(yellow)?, self.action.formation(blue)?];
         let Some(env) = self.env.as_mut() else { return Err(PyValueError::new_err("call reset() before step()")) };
         let [y, b] = py.detach(|| env.step(formations));
         Ok((

@@ -68,6 +68,19 @@ impl Default for EnvConfig {
     }
 }
 
+impl EnvConfig {
+    /// The match an episode of seed `seed` plays, and the coach-loop settings of a learner in it.
+    pub fn match_and_coach(&self, seed: u64) -> (MatchConfig, CoachConfig) {
+        let match_config = MatchConfig {
+            seed,
+            referee: RefereeConfig { half_secs: self.half_secs, ..RefereeConfig::default() },
+            vision_position_sd: self.vision_position_sd,
+            ..MatchConfig::default()
+        };
+        (match_config, CoachConfig { decision_interval: self.decision_frames, ..CoachConfig::default() })
+    }
+}
+
 /// What happened during one step, for logs and statistics.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct StepInfo {
@@ -177,13 +190,7 @@ impl CoachEnv {
     }
 
     fn start(config: &EnvConfig, seed: u64, opponent: &TeamSpec, learner: TeamColor) -> Match {
-        let match_config = MatchConfig {
-            seed,
-            referee: RefereeConfig { half_secs: config.half_secs, ..RefereeConfig::default() },
-            vision_position_sd: config.vision_position_sd,
-            ..MatchConfig::default()
-        };
-        let coach_config = CoachConfig { decision_interval: config.decision_frames, ..CoachConfig::default() };
+        let (match_config, coach_config) = config.match_and_coach(seed);
         let learner_team = Team::learner(coach_config);
         let (yellow, blue) = match learner {
             TeamColor::Yellow => (learner_team, opponent.build()),

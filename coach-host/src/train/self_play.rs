@@ -12,15 +12,13 @@
 //!
 //! [`CoachEnv::step`]: super::env::CoachEnv::step
 
-use coach_core::coach::CoachConfig;
 use coach_core::formation::Formation;
 use coach_core::observation::{OBS_DIM, Observation};
 use coach_core::reward;
 use coach_core::world::TeamColor;
 
 use super::env::{EnvConfig, EpisodeLength, FrameStart, Step, StepInfo};
-use crate::sim::game::{Match, MatchConfig};
-use crate::sim::referee::RefereeConfig;
+use crate::sim::game::Match;
 use crate::team::Team;
 
 /// The two teams, in the order every pair in this module lists them.
@@ -106,13 +104,7 @@ impl SelfPlayEnv {
 }
 
 fn start(config: &EnvConfig, seed: u64) -> Match {
-    let match_config = MatchConfig {
-        seed,
-        referee: RefereeConfig { half_secs: config.half_secs, ..RefereeConfig::default() },
-        vision_position_sd: config.vision_position_sd,
-        ..MatchConfig::default()
-    };
-    let coach_config = CoachConfig { decision_interval: config.decision_frames, ..CoachConfig::default() };
+    let (match_config, coach_config) = config.match_and_coach(seed);
     Match::new(match_config, Team::learner(coach_config), Team::learner(coach_config))
 }
 

@@ -11,10 +11,9 @@ The learner plays yellow for even episode seeds and blue for odd ones.
 from typing import Any, Optional
 
 import gymnasium
-import numpy as np
 
 from . import _native
-from .spaces import action_space, observation_space
+from .spaces import action_space, check_render_mode, native_action, observation_space
 
 
 class CoachRLEnv(gymnasium.Env):
@@ -32,13 +31,12 @@ class CoachRLEnv(gymnasium.Env):
         half_secs: float = 300.0,
         decision_frames: int = 60,
     ):
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be None or 'rgb_array', not {render_mode!r}")
+        check_render_mode(render_mode, self.metadata["render_modes"])
         self.render_mode = render_mode
         self._native = _native.Env(opponent, episode, action, half_secs, decision_frames)
         self.observation_space = observation_space()
         self.action_space = action_space(action)
-        self._continuous = action == "continuous"
+        self._action = action
         self.metadata = dict(self.metadata, render_fps=max(1, round(60 / decision_frames)))
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
@@ -50,11 +48,7 @@ class CoachRLEnv(gymnasium.Env):
         return obs, {"learner": self._native.learner()}
 
     def step(self, action: Any):
-        if self._continuous:
-            action = np.asarray(action, dtype=np.float32).reshape(3)
-        else:
-            action = int(action)
-        obs, reward, truncated, info = self._native.step(action)
+        obs, reward, truncated, info = self._native.step(native_action(self._action, action))
         return obs, float(reward), False, truncated, info
 
     def render(self):

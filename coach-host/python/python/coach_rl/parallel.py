@@ -11,7 +11,7 @@ import numpy as np
 from pettingzoo import ParallelEnv
 
 from . import _native
-from .spaces import action_space, observation_space
+from .spaces import action_space, check_render_mode, native_action, observation_space
 
 AGENTS = ["yellow", "blue"]
 
@@ -29,8 +29,7 @@ class CoachRLParallelEnv(ParallelEnv):
         half_secs: float = 300.0,
         decision_frames: int = 60,
     ):
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be None or 'rgb_array', not {render_mode!r}")
+        check_render_mode(render_mode, self.metadata["render_modes"])
         self.render_mode = render_mode
         self._native = _native.SelfPlay(episode, action, half_secs, decision_frames)
         self._action = action
@@ -54,15 +53,10 @@ class CoachRLParallelEnv(ParallelEnv):
         self.agents = list(AGENTS)
         return {"yellow": yellow, "blue": blue}, {a: {} for a in AGENTS}
 
-    def _native_action(self, action):
-        if self._action == "continuous":
-            return np.asarray(action, dtype=np.float32).reshape(3)
-        return int(action)
-
     def step(self, actions):
         if not self.agents:
             raise ValueError("the episode is over: call reset()")
-        y, b = (self._native_action(actions[a]) for a in AGENTS)
+        y, b = (native_action(self._action, actions[a]) for a in AGENTS)
         obs_y, obs_b, rew_y, rew_b, truncated, info_y, info_b = self._native.step(y, b)
         observations = {"yellow": obs_y, "blue": obs_b}
         rewards = {"yellow": float(rew_y), "blue": float(rew_b)}
