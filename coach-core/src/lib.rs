@@ -22,6 +22,7 @@
 //! | prediction | [`predict`] | where a rolling ball crosses a line |
 //! | skills | [`skills`] | attacker, defender, goalkeeper; a formation → three commands |
 //! | restarts | [`placement`] | kick-off, penalty, goal kick and free-ball placements |
+//! | restarts | [`side_witness`] | our side, as the referee's ball placement for a restart shows it |
 //! | loop | [`coach`] | one frame in, wheel commands out: observe, decide, act |
 //! | radio | [`wire`] | the command and reply frames to the robots |
 //!
@@ -44,6 +45,7 @@ pub mod predict;
 pub mod reward;
 pub mod robot;
 pub mod rules;
+pub mod side_witness;
 pub mod skills;
 pub mod stack;
 pub mod wire;

@@ -6,7 +6,6 @@
 //! |---|---|
 //! | [`config`] | flags over a TOML file over defaults |
 //! | [`runner`] | the loop: sockets, safety, referee, placements, the recorder's hook |
-//! | [`side_witness`] | our side, as the referee's ball placements for goal kicks and penalties show it |
 //! | [`status`] | the live status line |
 //! | [`radio_output`] | the serial radio as a command output |
 //! | [`record`] | `--record FILE`: the loop's frames, calls and commands as a recording |
@@ -22,7 +21,6 @@ pub mod match_clock;
 pub mod radio_output;
 pub mod record;
 pub mod runner;
-pub mod side_witness;
 pub mod status;
 pub mod view;
 

@@ -19,7 +19,7 @@
 //! - our side is a setting, kept all match as VSSReferee keeps the teams' sides; with
 //!   [`RunSettings::swap_at_half`] it changes when the referee reports the second half, and with
 //!   [`RunSettings::side_from_referee`] (the default) it follows what the referee's ball placement
-//!   for a goal kick or a penalty shows ([`super::side_witness`]), re-sending that placement for
+//!   for a goal kick or a penalty shows ([`coach_core::side_witness`]), re-sending that placement for
 //!   the side shown; either change starts the coach over (frame stack and formation);
 //! - however [`Runner::run`] ends (the stop flag, the duration, an error) it sends a stop command
 //!   [`EXIT_STOPS`] times before returning.
@@ -41,11 +41,11 @@ use coach_core::field::Side;
 use coach_core::observation::MatchInfo;
 use coach_core::placement::{self, Placement, Situation};
 use coach_core::robot::WheelSpeeds;
+use coach_core::side_witness::{SideShown, SideWitness};
 use coach_core::world::{ROBOTS_PER_TEAM, RawFrame, TeamColor, World};
 use prost::Message;
 use tracing::{debug, info, warn};
 
-use super::side_witness::{SideShown, SideWitness};
 use super::status::StatusWindow;
 use crate::net::command::CommandOutput;
 use crate::net::referee::{self, CallKind, RefereeCall};
@@ -83,7 +83,7 @@ pub struct RunSettings {
     /// the teams' sides, so by default the side stays `first_half_side` all match.
     pub swap_at_half: bool,
     /// Whether to follow the side the referee's ball placements show
-    /// ([`super::side_witness`]) when it is not the side we expect.
+    /// ([`coach_core::side_witness`]) when it is not the side we expect.
     pub side_from_referee: bool,
     /// Stop after this long.
     pub duration: Option<Duration>,

@@ -1,5 +1,5 @@
-//! Our side as the referee's ball placements show it, so that `coach run` follows the referee
-//! instead of its own assumption.
+//! Our side as the referee's ball placements show it, so that a deployed coach (`coach run`)
+//! follows the referee instead of its own assumption.
 //!
 //! VSSReferee puts the ball on its spot itself before each restart's STOP: a goal kick's ball in
 //! the kicking team's goal area (x = ∓0.60, |y| = 0.3535), a penalty's on the mark in front of
@@ -20,10 +20,11 @@
 //!
 //! The call stays open through STOP and for [`FRAMES_AFTER_GAME_ON`] frames of play (a server
 //! such as `coach sim-server` places the ball only as it calls GAME_ON), and closes at HALT, at
-//! the next restart, or once it has named a side.
+//! the next restart, or once it has named a side. Fixed size, no allocation, no time read: the
+//! caller feeds it calls and frames in order.
 
-use coach_core::field::{Side, Vec2};
-use coach_core::placement::{self, Situation};
+use crate::field::{Side, Vec2};
+use crate::placement::{self, Situation};
 
 /// How close to a spot the ball must be to stand on it, metres (VSSReferee puts it exactly there;
 /// vision noise is millimetres).
@@ -150,7 +151,7 @@ mod tests {
     const GOAL_KICK_LEFT: Vec2 = Vec2::new(-0.60, 0.3535);
     const PENALTY_BY_LEFT: Vec2 = Vec2::new(0.375, 0.0);
 
-    fn watch(situation: Situation, we_kick: bool, balls: &[Option<Vec2>]) -> Vec<Option<Side>> {
+    fn watch(situation: Situation, we_kick: bool, balls: &[Option<Vec2>]) -> heapless::Vec<Option<Side>, 16> {
         let mut w = SideWitness::new();
         w.restart(situation, we_kick);
         balls.iter().map(|&b| w.frame(b).map(|shown| shown.side)).collect()
@@ -172,8 +173,8 @@ mod tests {
         assert_eq!(side_shown(Situation::GoalKick, true, Vec2::new(-0.60, 0.30)), None);
         assert_eq!(side_shown(Situation::PenaltyKick, true, Vec2::new(0.0, 0.0)), None);
         assert_eq!(side_shown(Situation::KickOff, true, Vec2::zeros()), None);
-        let mark = coach_core::field::Quadrant::One.free_ball_mark();
-        assert_eq!(side_shown(Situation::FreeBall(coach_core::field::Quadrant::One), true, mark), None);
+        let mark = crate::field::Quadrant::One.free_ball_mark();
+        assert_eq!(side_shown(Situation::FreeBall(crate::field::Quadrant::One), true, mark), None);
     }
 
     #[test]
@@ -213,7 +214,7 @@ mod tests {
         w.restart(Situation::PenaltyKick, false);
         assert_eq!(w.frame(Some(Vec2::new(0.7, 0.1))), None);
         w.game_on();
-        let seen: Vec<_> = (0..FRAMES_ON_SPOT).map(|_| w.frame(Some(PENALTY_BY_LEFT))).collect();
+        let seen: heapless::Vec<_, 8> = (0..FRAMES_ON_SPOT).map(|_| w.frame(Some(PENALTY_BY_LEFT))).collect();
         let expected = SideShown { side: Side::Right, situation: Situation::PenaltyKick, we_kick: false };
         assert_eq!(seen.last(), Some(&Some(expected)));
     }
