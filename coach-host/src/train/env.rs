@@ -68,6 +68,16 @@ impl Default for EnvConfig {
     }
 }
 
+impl EpisodeLength {
+    /// Whether an episode of this length is over in `game`.
+    pub fn over(self, game: &Match) -> bool {
+        match self {
+            EpisodeLength::Half => game.referee().half() >= 2 || game.finished(),
+            EpisodeLength::Match => game.finished(),
+        }
+    }
+}
+
 impl EnvConfig {
     /// The match an episode of seed `seed` plays, and the coach-loop settings of a learner in it.
     pub fn match_and_coach(&self, seed: u64) -> (MatchConfig, CoachConfig) {
@@ -97,6 +107,16 @@ pub struct StepInfo {
 }
 
 impl StepInfo {
+    /// Hands `formation` to learner `color`'s coach loop, whose next decision (the step's first
+    /// frame) puts it in force; the step's info so far: the charge for the roles it changes.
+    pub fn impose(game: &mut Match, color: TeamColor, formation: Formation, weights: &RewardWeights) -> StepInfo {
+        let in_force = game.team(color).formation();
+        game.team_mut(color).impose(formation);
+        let mut info = StepInfo::default();
+        info.terms.add(&reward::role_change_reward(weights, in_force, formation));
+        info
+    }
+
     /// Adds one frame's outcome.
     pub fn add_frame(&mut self, (terms, events): &(RewardTerms, FrameEvents)) {
         self.terms.add(terms);
@@ -244,23 +264,13 @@ impl CoachEnv {
         self.learner
     }
 
-    fn over(&self) -> bool {
-        match self.config.episode {
-            EpisodeLength::Half => self.game.referee().half() >= 2 || self.game.finished(),
-            EpisodeLength::Match => self.game.finished(),
-        }
-    }
-
     /// Plays one decision interval with `formation` handed to the learner: from its next
     /// decision to the frame before the one after.
     pub fn step(&mut self, formation: Formation) -> Step {
         let me = self.learner;
-        let in_force = self.game.team(me).formation();
-        self.game.team_mut(me).impose(formation);
-        let mut info = StepInfo::default();
-        // The step's first frame is the learner's decision: it puts `formation` in force.
-        info.terms.add(&reward::role_change_reward(&self.config.reward, in_force, formation));
-        while !self.over() {
+        let mut info = StepInfo::impose(&mut self.game, me, formation, &self.config.reward);
+        let episode = self.config.episode;
+        while !episode.over(&self.game) {
             let before = FrameStart::of(&self.game, me);
             let restart = self.game.step().is_some();
             info.add_frame(&before.outcome(&self.config.reward, &self.game, restart));
@@ -268,7 +278,7 @@ impl CoachEnv {
                 break;
             }
         }
-        let truncated = self.over();
+        let truncated = episode.over(&self.game);
         if let Some(obs) = self.next_observation() {
             self.obs = obs;
         }

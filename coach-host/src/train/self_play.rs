@@ -14,10 +14,9 @@
 
 use coach_core::formation::Formation;
 use coach_core::observation::{OBS_DIM, Observation};
-use coach_core::reward;
 use coach_core::world::TeamColor;
 
-use super::env::{EnvConfig, EpisodeLength, FrameStart, Step, StepInfo};
+use super::env::{EnvConfig, FrameStart, Step, StepInfo};
 use crate::sim::game::Match;
 use crate::team::Team;
 
@@ -69,23 +68,17 @@ impl SelfPlayEnv {
         }
     }
 
-    fn over(&self) -> bool {
-        match self.config.episode {
-            EpisodeLength::Half => self.game.referee().half() >= 2 || self.game.finished(),
-            EpisodeLength::Match => self.game.finished(),
-        }
-    }
-
     /// Plays one decision interval with yellow's and blue's formations; returns each team's
     /// step, yellow's then blue's.
     pub fn step(&mut self, formations: [Formation; 2]) -> [Step; 2] {
-        let mut infos = [StepInfo::default(); 2];
-        for ((info, color), formation) in infos.iter_mut().zip(TEAMS).zip(formations) {
-            let in_force = self.game.team(color).formation();
-            self.game.team_mut(color).impose(formation);
-            info.terms.add(&reward::role_change_reward(&self.config.reward, in_force, formation));
-        }
-        while !self.over() {
+        let [yellow, blue] = formations;
+        let weights = &self.config.reward;
+        let mut infos = [
+            StepInfo::impose(&mut self.game, TeamColor::Yellow, yellow, weights),
+            StepInfo::impose(&mut self.game, TeamColor::Blue, blue, weights),
+        ];
+        let episode = self.config.episode;
+        while !episode.over(&self.game) {
             let before = TEAMS.map(|color| FrameStart::of(&self.game, color));
             let restart = self.game.step().is_some();
             for (info, start) in infos.iter_mut().zip(&before) {
@@ -95,7 +88,7 @@ impl SelfPlayEnv {
                 break;
             }
         }
-        let truncated = self.over();
+        let truncated = episode.over(&self.game);
         self.refresh_observations();
         let step = |i: usize, info: StepInfo| Step { obs: self.obs[i], reward: info.terms.total(), truncated, info };
         let [yellow, blue] = infos;
@@ -111,6 +104,7 @@ fn start(config: &EnvConfig, seed: u64) -> Match {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::train::env::EpisodeLength;
 
     fn short() -> EnvConfig {
         EnvConfig { half_secs: 10.0, episode: EpisodeLength::Half, ..EnvConfig::default() }
