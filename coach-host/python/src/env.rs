@@ -8,7 +8,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::{ActionKind, env_config, episode_seed, info_dict, parse_opponent};
+use crate::{ActionKind, EpisodeSeeds, env_config, info_dict, parse_opponent};
 
 /// The learner's colour, as Python sees it.
 pub fn color_name(color: TeamColor) -> &'static str {
@@ -28,8 +28,7 @@ pub struct Env {
     opponent: TeamSpec,
     action: ActionKind,
     env: Option<CoachEnv>,
-    base_seed: u64,
-    episodes: u64,
+    seeds: EpisodeSeeds,
 }
 
 impl Env {
@@ -50,8 +49,7 @@ impl Env {
             opponent: parse_opponent(opponent)?,
             action: ActionKind::parse(action)?,
             env: None,
-            base_seed: 0,
-            episodes: 0,
+            seeds: EpisodeSeeds::default(),
         })
     }
 
@@ -59,11 +57,7 @@ impl Env {
     /// continues it. Returns the first observation.
     #[pyo3(signature = (seed = None))]
     fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> Bound<'py, PyArray1<f32>> {
-        if let Some(seed) = seed {
-            (self.base_seed, self.episodes) = (seed, 0);
-        }
-        let seed = episode_seed(self.base_seed, self.episodes);
-        self.episodes += 1;
+        let seed = self.seeds.next(seed);
         let obs = match self.env.as_mut() {
             Some(env) => env.reset(seed, &self.opponent),
             None => {

@@ -34,6 +34,26 @@ pub fn episode_seed(base: u64, k: u64) -> u64 {
     base.wrapping_add(k.wrapping_mul(EPISODE_SEED_STRIDE))
 }
 
+/// Where an environment is in its sequence of episode seeds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct EpisodeSeeds {
+    base: u64,
+    episodes: u64,
+}
+
+impl EpisodeSeeds {
+    /// The seed of the episode a reset starts: a given seed starts the sequence over from it,
+    /// `None` takes the next one.
+    pub fn next(&mut self, seed: Option<u64>) -> u64 {
+        if let Some(seed) = seed {
+            *self = EpisodeSeeds { base: seed, episodes: 0 };
+        }
+        let seed = episode_seed(self.base, self.episodes);
+        self.episodes += 1;
+        seed
+    }
+}
+
 /// How the learner's action is given.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ActionKind {

@@ -8,7 +8,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::{ActionKind, env_config, episode_seed, info_dict};
+use crate::{ActionKind, EpisodeSeeds, env_config, info_dict};
 
 type Observations<'py> = (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f32>>);
 
@@ -18,8 +18,7 @@ pub struct SelfPlay {
     config: EnvConfig,
     action: ActionKind,
     env: Option<SelfPlayEnv>,
-    base_seed: u64,
-    episodes: u64,
+    seeds: EpisodeSeeds,
 }
 
 #[pymethods]
@@ -32,19 +31,14 @@ impl SelfPlay {
             config: env_config(episode, half_secs, decision_frames)?,
             action: ActionKind::parse(action)?,
             env: None,
-            base_seed: 0,
-            episodes: 0,
+            seeds: EpisodeSeeds::default(),
         })
     }
 
     /// Starts an episode (seeds as `Env.reset`); returns yellow's and blue's observations.
     #[pyo3(signature = (seed = None))]
     fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> Observations<'py> {
-        if let Some(seed) = seed {
-            (self.base_seed, self.episodes) = (seed, 0);
-        }
-        let seed = episode_seed(self.base_seed, self.episodes);
-        self.episodes += 1;
+        let seed = self.seeds.next(seed);
         let [y, b] = match self.env.as_mut() {
             Some(env) => env.reset(seed),
             None => {

@@ -15,7 +15,7 @@ use rayon::prelude::*;
 
 use crate::env::color_name;
 use crate::{
-    ActionKind, continuous_formation, discrete_formation, env_config, episode_seed, parse_opponent, terms_pairs,
+    ActionKind, EpisodeSeeds, continuous_formation, discrete_formation, env_config, parse_opponent, terms_pairs,
 };
 
 /// How many reward terms `step` writes per sub-environment.
@@ -24,17 +24,8 @@ pub const TERM_COUNT: usize = 5;
 /// One sub-environment and where it is in its sequence of episodes.
 struct Slot {
     env: CoachEnv,
-    base_seed: u64,
-    episodes: u64,
+    seeds: EpisodeSeeds,
     needs_reset: bool,
-}
-
-impl Slot {
-    fn next_seed(&mut self) -> u64 {
-        let seed = episode_seed(self.base_seed, self.episodes);
-        self.episodes += 1;
-        seed
-    }
 }
 
 /// N coach-rl matches stepped together (see `coach_rl.CoachRLVectorEnv`).
@@ -63,8 +54,9 @@ impl Outputs<'_> {
         if let Some(row) = self.obs.get_mut(i * OBS_DIM..(i + 1) * OBS_DIM) {
             row.copy_from_slice(obs);
         }
-        let set = |v: Option<&mut f32>, x: f32| v.map(|v| *v = x);
-        set(self.rewards.get_mut(i), reward);
+        if let Some(r) = self.rewards.get_mut(i) {
+            *r = reward;
+        }
         if let Some(t) = self.terminated.get_mut(i) {
             *t = false;
         }
@@ -161,28 +153,26 @@ impl VecEnv {
         let out = obs.as_slice_mut()?;
         let (config, opponent, n) = (&self.config, &self.opponent, self.num_envs);
         let (slots, pool) = (&mut self.slots, &self.pool);
+        let slot_seed = |i: usize| seed.map(|s| s.wrapping_add(i as u64));
         py.detach(|| {
-            if slots.is_empty() || seed.is_some() {
-                let base = seed.unwrap_or(0);
-                *slots = pool.install(|| {
-                    (0..n as u64)
+            pool.install(|| {
+                if slots.is_empty() {
+                    *slots = (0..n)
                         .into_par_iter()
                         .map(|i| {
-                            let base_seed = base.wrapping_add(i);
-                            let (env, _) = CoachEnv::new(config.clone(), base_seed, opponent);
-                            Slot { env, base_seed, episodes: 1, needs_reset: false }
+                            let mut seeds = EpisodeSeeds::default();
+                            let first = seeds.next(Some(slot_seed(i).unwrap_or(i as u64)));
+                            let (env, _) = CoachEnv::new(config.clone(), first, opponent);
+                            Slot { env, seeds, needs_reset: false }
                         })
-                        .collect()
-                });
-            } else {
-                pool.install(|| {
-                    slots.par_iter_mut().for_each(|slot| {
-                        let seed = slot.next_seed();
-                        slot.env.reset(seed, opponent);
+                        .collect();
+                } else {
+                    slots.par_iter_mut().enumerate().for_each(|(i, slot)| {
+                        slot.env.reset(slot.seeds.next(slot_seed(i)), opponent);
                         slot.needs_reset = false;
-                    })
-                });
-            }
+                    });
+                }
+            });
             for (row, slot) in out.chunks_mut(OBS_DIM).zip(slots.iter()) {
                 row.copy_from_slice(slot.env.observation());
             }
@@ -233,8 +223,7 @@ impl VecEnv {
                     .zip(formations.par_iter())
                     .map(|(slot, &formation)| {
                         if slot.needs_reset {
-                            let seed = slot.next_seed();
-                            slot.env.reset(seed, opponent);
+                            slot.env.reset(slot.seeds.next(None), opponent);
                             slot.needs_reset = false;
                             return None;
                         }
