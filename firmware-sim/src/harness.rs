@@ -268,7 +268,7 @@ impl PtyEndpoint {
     /// Makes the device reachable at `path` too: a symlink, replacing whatever is there at once
     /// (a link opening `path` meanwhile sees the old target or the new one, never nothing).
     pub fn publish(&mut self, path: &Path) -> Result<(), HarnessError> {
-        let publish_error = |source| HarnessError::Publish { path: path.to_path_buf(), cause: source };
+        let publish_error = |cause| HarnessError::Publish { path: path.to_path_buf(), cause };
         let name = path.file_name().ok_or_else(|| publish_error(io::Error::other("the path has no file name")))?;
         let mut tmp_name = std::ffi::OsString::from(".");
         tmp_name.push(name);

@@ -157,7 +157,7 @@ pub fn infer(model: &BenchModel, recording: &RecordedPlay) -> Result<InferReport
 
 /// Times the tick on both paths over `recording`, then inference alone.
 pub fn tick(model: &BenchModel, recording: &RecordedPlay) -> Result<TickReport, BenchError> {
-    let policy = OwnedMlp::from_blob(model.blob(), std::path::Path::new(model.description()))?;
+    let policy = OwnedMlp::from_blob(model.blob(), model.origin())?;
     let mut team = Team::new(model.description().to_string(), TeamPolicy::Learned(policy));
     let mlp = measure_ticks(&mut team, recording);
     let mut coach = Coach::new(model.tract()?, TeamSkills::default(), CoachConfig::default());

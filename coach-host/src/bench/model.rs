@@ -71,6 +71,11 @@ impl BenchModel {
         Ok(BenchModel { description, spec, blob, proto, origin })
     }
 
+    /// The model's file, or a description of where it was made, for errors.
+    pub fn origin(&self) -> &Path {
+        &self.origin
+    }
+
     /// What the model is and where it came from, for reports.
     pub fn description(&self) -> &str {
         &self.description

@@ -147,8 +147,7 @@ impl RadioLink {
     /// Opens the port at `address` (8N1) and starts the I/O thread. Fails if the port cannot be
     /// opened now; once open, losing it is survived (see the [module docs](self)).
     pub fn open(address: &RadioAddress, config: LinkConfig) -> Result<RadioLink, LinkError> {
-        let port = open_port(address, &config)
-            .map_err(|source| LinkError::Open { address: address.clone(), cause: source })?;
+        let port = open_port(address, &config).map_err(|cause| LinkError::Open { address: address.clone(), cause })?;
         tracing::info!(%address, "radio link connected");
         let queue = DropOldest::new(config.channel_capacity);
         let shared = Arc::new(Shared {

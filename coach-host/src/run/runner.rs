@@ -275,7 +275,7 @@ pub struct Runner {
 }
 
 fn bind(what: &'static str, addr: SocketAddrV4, iface: Ipv4Addr) -> Result<UdpSocket, RunError> {
-    socket::receiver(addr, iface).map_err(|source| RunError::Bind { what, addr, cause: source })
+    socket::receiver(addr, iface).map_err(|cause| RunError::Bind { what, addr, cause })
 }
 
 fn is_timeout(e: &io::Error) -> bool {
@@ -286,15 +286,15 @@ impl Runner {
     /// Opens the sockets; nothing is sent yet.
     pub fn bind(settings: RunSettings, coach: Team, output: Box<dyn CommandOutput>) -> Result<Runner, RunError> {
         let vision = bind("the vision socket", settings.vision, settings.iface)?;
-        vision.set_read_timeout(Some(POLL)).map_err(|source| RunError::Read { what: "vision", cause: source })?;
+        vision.set_read_timeout(Some(POLL)).map_err(|cause| RunError::Read { what: "vision", cause })?;
         let (referee, placement_tx) = match settings.referee {
             Some(addr) => {
                 let rx = bind("the referee socket", addr, settings.iface)?;
-                rx.set_nonblocking(true).map_err(|source| RunError::Read { what: "referee", cause: source })?;
-                let tx = socket::sender(settings.iface).map_err(|source| RunError::Bind {
+                rx.set_nonblocking(true).map_err(|cause| RunError::Read { what: "referee", cause })?;
+                let tx = socket::sender(settings.iface).map_err(|cause| RunError::Bind {
                     what: "the placement socket",
                     addr: settings.placements,
-                    cause: source,
+                    cause,
                 })?;
                 (Some(rx), Some(tx))
             }
@@ -419,7 +419,7 @@ impl Runner {
                     }
                 }
                 Err(e) if is_timeout(&e) => {}
-                Err(source) => return Err(RunError::Read { what: "vision", cause: source }),
+                Err(cause) => return Err(RunError::Read { what: "vision", cause }),
             }
             self.check_idle();
             self.print_status();
@@ -614,7 +614,7 @@ impl Runner {
             let n = match rx.recv(buf) {
                 Ok(n) => n,
                 Err(e) if is_timeout(&e) => return Ok(()),
-                Err(source) => return Err(RunError::Read { what: "referee", cause: source }),
+                Err(cause) => return Err(RunError::Read { what: "referee", cause }),
             };
             match RefereeCall::decode(buf.get(..n).unwrap_or(&[])) {
                 Ok(call) => self.on_call(&call),

@@ -24,6 +24,16 @@ pub enum TrainError {
         /// The operating system's reason.
         cause: std::io::Error,
     },
+    /// A checkpoint's tensors could not be read or written.
+    #[error("{what} {}: {cause}", path.display())]
+    Weights {
+        /// What was being done: "reading the checkpoint weights" or "writing ...".
+        what: &'static str,
+        /// The safetensors file.
+        path: PathBuf,
+        /// candle's reason (boxed: candle's error is large, and this one is rare).
+        cause: Box<candle_core::Error>,
+    },
     /// A JSON file or line could not be read or written.
     #[error("{what} {}: {cause}", path.display())]
     Json {

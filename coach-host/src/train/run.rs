@@ -207,9 +207,10 @@ pub fn write_checkpoint<S: Serialize>(
     state: &S,
 ) -> Result<()> {
     let weights = path.with_extension("ckpt.safetensors");
-    candle_core::safetensors::save(tensors, &weights).map_err(|e| {
-        let cause = std::io::Error::other(e.to_string());
-        TrainError::Io { what: "writing the checkpoint weights", path: weights, cause }
+    candle_core::safetensors::save(tensors, &weights).map_err(|cause| TrainError::Weights {
+        what: "writing the checkpoint weights",
+        path: weights,
+        cause: Box::new(cause),
     })?;
     let json = path.with_extension("ckpt.json");
     let value = serde_json::to_value(state).map_err(|cause| TrainError::Json {
@@ -244,9 +245,10 @@ pub fn read_checkpoint_state<S: DeserializeOwned>(
 /// A checkpoint's tensors (`PATH.ckpt.safetensors`).
 pub fn read_checkpoint_tensors(path: &Path) -> Result<std::collections::HashMap<String, candle_core::Tensor>> {
     let weights = path.with_extension("ckpt.safetensors");
-    candle_core::safetensors::load(&weights, &candle_core::Device::Cpu).map_err(|e| {
-        let cause = std::io::Error::other(e.to_string());
-        TrainError::Io { what: "reading the checkpoint weights", path: weights, cause }
+    candle_core::safetensors::load(&weights, &candle_core::Device::Cpu).map_err(|cause| TrainError::Weights {
+        what: "reading the checkpoint weights",
+        path: weights,
+        cause: Box::new(cause),
     })
 }
 

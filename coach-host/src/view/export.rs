@@ -37,7 +37,7 @@ pub fn export_html(timeline: &Timeline) -> Result<String, ViewError> {
 /// Writes the self-contained page for `timeline` to `path`.
 pub fn export_to(timeline: &Timeline, path: &Path) -> Result<(), ViewError> {
     let html = export_html(timeline)?;
-    std::fs::write(path, html).map_err(|source| ViewError::Write { path: path.to_path_buf(), cause: source })
+    std::fs::write(path, html).map_err(|cause| ViewError::Write { path: path.to_path_buf(), cause })
 }
 
 #[cfg(test)]

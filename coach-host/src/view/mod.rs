@@ -157,12 +157,12 @@ fn positive_speed(s: &str) -> Result<f64, String> {
 pub fn load_timeline(path: &Path) -> Result<Timeline, ViewError> {
     let mut magic = [0u8; crate::recording::MAGIC.len()];
     let read = std::fs::File::open(path).and_then(|mut f| std::io::Read::read(&mut f, &mut magic));
-    if read.map_err(|source| ViewError::Read { path: path.to_path_buf(), cause: source })? == magic.len()
+    if read.map_err(|cause| ViewError::Read { path: path.to_path_buf(), cause })? == magic.len()
         && magic == crate::recording::MAGIC
     {
         return Timeline::from_recording_file(path);
     }
-    let bytes = std::fs::read(path).map_err(|source| ViewError::Read { path: path.to_path_buf(), cause: source })?;
+    let bytes = std::fs::read(path).map_err(|cause| ViewError::Read { path: path.to_path_buf(), cause })?;
     let not = |reason: String| ViewError::NotATimeline { path: path.to_path_buf(), reason };
     let timeline: Timeline = serde_json::from_slice(&bytes).map_err(|e| not(e.to_string()))?;
     if timeline.version != timeline::TIMELINE_VERSION {

@@ -25,8 +25,8 @@ impl Timeline {
     /// The timeline of the recording at `path`.
     pub fn from_recording_file(path: &Path) -> Result<Timeline, ViewError> {
         let recording =
-            Recording::open(path).map_err(|e| ViewError::Recording { path: path.to_path_buf(), cause: e })?;
-        Timeline::from_recording(recording).map_err(|e| ViewError::Recording { path: path.to_path_buf(), cause: e })
+            Recording::open(path).map_err(|cause| ViewError::Recording { path: path.to_path_buf(), cause })?;
+        Timeline::from_recording(recording).map_err(|cause| ViewError::Recording { path: path.to_path_buf(), cause })
     }
 
     /// The timeline of an open recording, read to its end.
