@@ -145,3 +145,23 @@ fn a_flipped_bit_costs_one_frame_and_fails_the_check() {
     let t = text(&checked);
     assert!(t.contains("is damaged after 299 frames") && t.contains("1 damaged stretch(es) skipped"), "{t}");
 }
+
+#[test]
+fn a_recording_exports_one_csv_line_a_frame_and_a_missing_one_exits_2() {
+    let path = record("csv.rec", "balanced");
+    let csv = scratch("csv.csv");
+    let out = coach(&["replay", path.to_str().unwrap(), "--csv", csv.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out));
+    let written = std::fs::read_to_string(&csv).expect("the CSV was written");
+    let lines: Vec<&str> = written.lines().collect();
+    assert_eq!(lines.len(), 601, "a header and one line a frame");
+    assert_eq!(lines[0], coach_host::recording::frames_csv::HEADER);
+    let columns = lines[0].split(',').count();
+    assert!(lines.iter().all(|l| l.split(',').count() == columns), "every line has every column");
+    assert!(lines[1].contains(",Left,GDA,Right,"), "sides and formations of both teams: {}", lines[1]);
+    assert!(written.contains("kick_off"), "the referee's calls are there");
+
+    let missing = coach(&["replay", scratch("no-such.rec").to_str().unwrap(), "--csv", "-"]);
+    assert_eq!(missing.status.code(), Some(2), "{}", text(&missing));
+    assert_eq!(text(&missing).lines().count(), 1, "one line: {}", text(&missing));
+}

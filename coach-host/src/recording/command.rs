@@ -1,4 +1,5 @@
-//! `coach replay FILE [--check]`: describe a recording, or check that it replays identically.
+//! `coach replay FILE [--check | --csv OUT]`: describe a recording, check that it replays
+//! identically, or write its frames as CSV.
 //!
 //! Exit codes: 0 when the recording replays identically (or, without `--check`, was read);
 //! 1 when a replayed decision, wheel command or radio byte differs (the first difference is
@@ -20,8 +21,12 @@ pub struct ReplayArgs {
     pub file: PathBuf,
     /// Feed the recorded frames through fresh controllers and compare every decision, wheel
     /// command and radio byte with the recording.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "csv")]
     pub check: bool,
+    /// Write the frames as CSV to OUT (`-`: standard output), one line each: ball, robots, score,
+    /// sides, formations, whether the referee held play, and the frame's events.
+    #[arg(long, value_name = "OUT")]
+    pub csv: Option<PathBuf>,
 }
 
 fn describe_tail(tail: Option<Tail>) -> String {
@@ -86,8 +91,38 @@ fn describe(path: &Path) -> anyhow::Result<String> {
     ))
 }
 
+fn write_csv(path: &Path, to: &Path) -> anyhow::Result<u64> {
+    let mut recording = Recording::open(path)?;
+    let mut out: Box<dyn Write> = if to == Path::new("-") {
+        Box::new(std::io::BufWriter::new(std::io::stdout().lock()))
+    } else {
+        let file = std::fs::File::create(to).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", to.display()))?;
+        Box::new(std::io::BufWriter::new(file))
+    };
+    writeln!(out, "{}", super::frames_csv::HEADER)?;
+    let mut frames = 0;
+    for frame in &mut recording {
+        super::frames_csv::write_frame(&mut out, &frame?)?;
+        frames += 1;
+    }
+    out.flush()?;
+    Ok(frames)
+}
+
 /// Runs `coach replay`; the exit code follows the outcome (see the module doc).
 pub fn run(args: &ReplayArgs) -> ExitCode {
+    if let Some(to) = &args.csv {
+        return match write_csv(&args.file, to) {
+            Ok(frames) => {
+                eprintln!("wrote {frames} frames of {} to {}", args.file.display(), to.display());
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("coach: {}: {e:#}", args.file.display());
+                ExitCode::from(2)
+            }
+        };
+    }
     let mut out = std::io::stdout().lock();
     if !args.check {
         return match describe(&args.file) {
