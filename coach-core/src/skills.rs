@@ -123,8 +123,16 @@ pub struct TeamSkills {
     pub params: SkillParams,
 }
 
+/// How near the end walls a target may be (the goal mouths lie beyond them, so pushes aim there).
 const FIELD_CLAMP_X: f32 = HALF_LENGTH - 0.04;
-const FIELD_CLAMP_Y: f32 = HALF_WIDTH - 0.04;
+/// How near the side walls a target may be: a robot centred there can stand at any heading (its
+/// half-diagonal is 0.053 m), so an attacker lining up behind a ball on the wall reaches its spot
+/// instead of pressing a corner into the wall forever.
+const FIELD_CLAMP_Y: f32 = HALF_WIDTH - 0.055;
+
+/// Half-width of the band of alignment (about the push threshold) across which the attacker's
+/// target slides from behind the ball to past it.
+const PUSH_BLEND: f32 = 0.05;
 
 fn clamp_to_field(p: Vec2) -> Vec2 {
     Vec2::new(p.x.clamp(-FIELD_CLAMP_X, FIELD_CLAMP_X), p.y.clamp(-FIELD_CLAMP_Y, FIELD_CLAMP_Y))
@@ -212,18 +220,31 @@ impl TeamSkills {
         let distance = to_ball.norm();
         let on_wall = libm::fabsf(world.ball.pos.y) > HALF_WIDTH - p.wall_margin
             || libm::fabsf(world.ball.pos.x) > HALF_LENGTH - p.wall_margin;
-        let aligned = normalized_or(ball - robot.pos, aim).dot(&aim) > p.push_alignment;
+        let toward_ball = normalized_or(ball - robot.pos, aim);
+        let aligned = toward_ball.dot(&aim) > p.push_alignment;
         let contested = world.theirs.iter().flatten().any(|r| (r.pos - world.ball.pos).norm() < 0.09);
         let stalled = contested && world.ball.vel.norm() < 0.08 && distance < 0.07;
         if (on_wall && distance < field::ROBOT_SIZE && !aligned) || stalled {
             let sign = if cross(to_ball, aim) >= 0.0 { 1.0 } else { -1.0 };
             return Action::Spin(sign * self.motion.max_turn_rate);
         }
+        let in_front = (robot.pos - ball).dot(&aim) > -0.02;
+        let alignment = toward_ball.dot(&aim);
+        if distance < 0.3 && !in_front && alignment > p.push_alignment - PUSH_BLEND {
+            // Between lining up behind the ball and pushing it, the target slides from the spot
+            // behind the ball to the point past it as the alignment grows through the blend: a
+            // robot on the push threshold would otherwise turn toward the one and then the
+            // other at every frame and never move.
+            let push = ball + aim * p.push_through;
+            let behind = ball - aim * p.approach_distance;
+            let w = ((alignment - (p.push_alignment - PUSH_BLEND)) / (2.0 * PUSH_BLEND)).clamp(0.0, 1.0);
+            let target = Target::point(keep_out_of_area(clamp_to_field(behind + (push - behind) * w), Goal::Own));
+            return Action::Drive { target, avoid_ball: false };
+        }
         if aligned && distance < 0.3 {
             let target = Target::point(keep_out_of_area(clamp_to_field(ball + aim * p.push_through), Goal::Own));
             return Action::Drive { target, avoid_ball: false };
         }
-        let in_front = (robot.pos - ball).dot(&aim) > -0.02;
         let spot = if in_front {
             // Go round the ball on the side the robot is already on, then line up behind it.
             let beside = Vec2::new(-aim.y, aim.x);
