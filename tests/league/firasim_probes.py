@@ -384,6 +384,48 @@ def build_probes():
         "extra: yellow0 from (0, -0.2) heading 0, wheels left 0 right 60 (pivot on the left wheel) from t=0, (0, 0) from t=1.0",
         setup(BALL_PARK, robot("yellow", 0, 0.0, -0.2, 0.0)),
         [wheels_ev(0.0, "yellow", 0, 0, 60), wheels_ev(1.0, "yellow", 0, 0, 0)], 1.5))
+    # squeezes: a driven robot pins the ball against a wall or a still robot. FIRASim's robot is
+    # wider across its wheels (0.085 m) than along its body (0.075 m): balls are placed clear of both.
+    for w in (30, 60):
+        P.append(probe(
+            "squeeze_wall_w%d" % w,
+            "extra: yellow0 from (0.3, 0.05) heading pi/2, wheels (%d, %d) from t=0 to 1.5, into a still ball at "
+            "(0.31, 0.6285) resting against the side wall y=+0.65" % (w, w),
+            setup((0.31, 0.6285), robot("yellow", 0, 0.3, 0.05, half_pi)),
+            [wheels_ev(0.0, "yellow", 0, w, w), wheels_ev(1.5, "yellow", 0, 0, 0)], 2.0))
+    P.append(probe(
+        "squeeze_wall_wedge",
+        "extra: yellow0 from (-0.111, 0.0475) heading 1.09 (its front 0.48 rad off the side wall), wheels (53, 53) "
+        "from t=0 to 1.5, into a still ball at (0.2, 0.6285) resting against the side wall y=+0.65",
+        setup((0.2, 0.6285), robot("yellow", 0, -0.111, 0.0475, 1.09)),
+        [wheels_ev(0.0, "yellow", 0, 53, 53), wheels_ev(1.5, "yellow", 0, 0, 0)], 2.0))
+    P.append(probe(
+        "squeeze_robot_w60",
+        "extra: yellow0 from (-0.5, 0) heading 0, wheels (60, 60) from t=0 to 1.5, into a still ball at (0.038, 0.01) "
+        "3 mm from the back of blue0, still (zero wheels) at (0.1, 0) heading 0",
+        setup((0.038, 0.01), robot("yellow", 0, -0.5, 0.0, 0.0), robot("blue", 0, 0.1, 0.0, 0.0)),
+        [wheels_ev(0.0, "yellow", 0, 60, 60), wheels_ev(1.5, "yellow", 0, 0, 0)], 2.0))
+    P.append(probe(
+        "squeeze_robot_wedge",
+        "extra: yellow0 from (-0.228, 0.385) heading -0.4824, wheels (53, 53) from t=0 to 1.5, a still ball at "
+        "(-0.1737, 0.3485) 6 mm ahead of its front and 7 mm right of its axis, carried into the wheel of blue0, still "
+        "(zero wheels) at (0.42, 0.082) heading pi/2 (as in a FIRASim match: the ball left at 2.1 m/s)",
+        setup((-0.1737, 0.3485), robot("yellow", 0, -0.228, 0.385, -0.4824), robot("blue", 0, 0.42, 0.082, half_pi)),
+        [wheels_ev(0.0, "yellow", 0, 53, 53), wheels_ev(1.5, "yellow", 0, 0, 0)], 2.0))
+    for name, left, right in (("carry_turn_gentle", 45, 55), ("carry_turn_sharp", 35, 60)):
+        P.append(probe(
+            name,
+            "extra: yellow0 from (-0.6, -0.3) heading 0, a still ball at (-0.5365, -0.3) 2 mm ahead of its front; "
+            "wheels (50, 50) from t=0 (it carries the ball), (%d, %d) from t=1.2 (an arc), (0, 0) from t=2.2" % (left, right),
+            setup((-0.5365, -0.3), robot("yellow", 0, -0.6, -0.3, 0.0)),
+            [wheels_ev(0.0, "yellow", 0, 50, 50), wheels_ev(1.2, "yellow", 0, left, right),
+             wheels_ev(2.2, "yellow", 0, 0, 0)], 3.0))
+    P.append(probe(
+        "kick_by_spin_w30",
+        "extra: yellow0 at (0, 0) heading 0, wheels left -30 right +30 from t=0 to 1.0, a still ball at (0, 0.068) "
+        "beside its left wheel, in reach of its corners",
+        setup((0.0, 0.068), robot("yellow", 0, 0.0, 0.0, 0.0)),
+        [wheels_ev(0.0, "yellow", 0, -30, 30), wheels_ev(1.0, "yellow", 0, 0, 0)], 2.0))
     return P
 
 

@@ -11,14 +11,20 @@
 //! roll freely sideways and when the robot spins. Together these give FIRASim's slow start
 //! (≈ 1.2 m/s²), its hard braking, and a stopped robot that a pusher cannot shove: a robot told to
 //! stand still brakes with both motors and the casters. Contacts are inelastic with friction 0.5.
+//! The ball also meets the wheels, which stand 5 mm out of each side over the wheel's diameter
+//! (FIRASim's robot is 0.085 m across its wheels); robots and walls meet only the bodies.
 //!
 //! **The ball** slides before it rolls: it keeps the velocity its spin corresponds to, and floor
 //! friction brings the two together (a ball launched without spin settles at 5/7 of its speed in
 //! about 30 ms per m/s). Rolling, it slows by a constant deceleration and stops dead below a
 //! threshold speed, as FIRASim's drag does. It bounces off walls and the goals' back walls with
-//! restitution 0.5 and off robots with none (a pushed ball is carried, not kicked ahead).
+//! restitution 0.5 and off robots with none (a pushed ball is carried, not kicked ahead). A ball
+//! a robot drives into a wedge against another robot is squeezed out along it, faster than the
+//! robot, as in FIRASim (the `squeeze_robot_wedge` probe: 1.0 m/s from a robot at 1.06 m/s).
 //!
-//! **Does not model**: the third dimension (ball lifted or bouncing over robots, robots tilting),
+//! **Does not model**: the third dimension (ball lifted or bouncing over robots, robots tilting,
+//! the pop with which FIRASim's ODE contacts throw a ball wedged against a wall out at up to
+//! twice the robot's speed: ours jams there, as a planar roller with friction 0.5 does),
 //! the ball's spin about a horizontal axis beyond sliding-to-rolling (no curve), tyre slip
 //! dynamics beyond the grip limit, battery sag, vision noise or latency. Where the calibration
 //! does not reach FIRASim the fixture test's output says by how much.
@@ -38,7 +44,8 @@ use coach_core::field::{
 };
 use coach_core::robot::{RobotModel, WheelSpeeds};
 use rapier2d::prelude::{
-    CoefficientCombineRule, ColliderBuilder, PhysicsWorld, Pose, RigidBodyBuilder, RigidBodyHandle, Vector,
+    ActiveHooks, CoefficientCombineRule, ColliderBuilder, Group, InteractionGroups, InteractionTestMode, PhysicsWorld,
+    Pose, RigidBodyBuilder, RigidBodyHandle, SharedShape, Vector,
 };
 use serde::{Deserialize, Serialize};
 
@@ -61,6 +68,16 @@ const ROBOT_SOFT_CCD: f32 = 0.05;
 /// Thickness of the wall colliders, m: more than the real walls', which changes nothing inside
 /// the field and leaves nothing able to tunnel through them.
 const WALL_COLLIDER_THICKNESS: f32 = 4.0 * WALL_THICKNESS;
+
+/// Who touches whom: the ball, the robots' bodies and the walls all meet each other; the robots'
+/// [`wheels`] meet the ball only, as FIRASim's touch nothing but the ball and the floor.
+const BALL_GROUPS: InteractionGroups = groups(Group::GROUP_1, Group::GROUP_2.union(Group::GROUP_3));
+const BODY_GROUPS: InteractionGroups = groups(Group::GROUP_2, Group::GROUP_1.union(Group::GROUP_2));
+const WHEEL_GROUPS: InteractionGroups = groups(Group::GROUP_3, Group::GROUP_1);
+
+const fn groups(memberships: Group, filter: Group) -> InteractionGroups {
+    InteractionGroups::new(memberships, filter, InteractionTestMode::And)
+}
 
 /// Longest `dt` one [`Physics::step_frame`] accepts, s; longer frames are cut to it.
 const MAX_FRAME_DT: f32 = 0.1;
@@ -109,6 +126,10 @@ pub struct PhysicsConfig {
     pub caster_friction: f32,
     /// Friction coefficient of robot–robot, robot–wall and robot–ball contacts (FIRASim: 0.5).
     pub robot_friction: f32,
+    /// How far each wheel stands out of the robot's side, m (FIRASim: its 0.005 m wheel
+    /// thickness): the ball meets a wheel, as long as the wheel's diameter, on each side of the
+    /// body; robots and walls meet the body only, as in FIRASim. 0 leaves the wheels out.
+    pub wheel_thickness: f32,
     /// Mass of the ball, kg (FIRASim: 0.043).
     pub ball_mass: f32,
     /// Restitution of the ball with the walls and the goals' back walls (FIRASim: 0.5); robot
@@ -144,6 +165,7 @@ impl Default for PhysicsConfig {
             tyre_grip_sideways: 1.0,
             caster_friction: 1.0,
             robot_friction: 0.5,
+            wheel_thickness: 0.005,
             ball_mass: 0.043,
             ball_wall_restitution: 0.5,
             ball_floor_friction: 1.0,
@@ -199,21 +221,32 @@ impl Physics {
             .can_sleep(false)
             .angular_damping(finite_or(config.ball_angular_damping, 0.0).max(0.0));
         // Restitution combines by the minimum: the walls' value with a wall, the robots' 0 with a
-        // robot. Friction is the robots' with everything.
+        // robot. Friction is the robots' with everything. The active hook (a no-op: `step` runs
+        // with no hooks) keeps rapier from recycling the ball's contacts between steps, which
+        // freezes their normals and jams a ball rolling between a robot and another body; FIRASim
+        // lets such a ball out.
         let ball_collider = ColliderBuilder::ball(BALL_RADIUS)
             .mass(config.ball_mass)
             .restitution(config.ball_wall_restitution.max(0.0))
             .restitution_combine_rule(CoefficientCombineRule::Min)
-            .friction(config.robot_friction.max(0.0));
+            .friction(config.robot_friction.max(0.0))
+            .collision_groups(BALL_GROUPS)
+            .active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS);
         let (ball, _) = world.insert(ball_body, ball_collider);
+        let wheels = wheels(&config);
         let robots = core::array::from_fn(|_| {
             let body = RigidBodyBuilder::dynamic().can_sleep(false).soft_ccd_prediction(ROBOT_SOFT_CCD);
             let collider = ColliderBuilder::cuboid(ROBOT_SIZE / 2.0, ROBOT_SIZE / 2.0)
                 .mass(config.robot.mass)
                 .friction(config.robot_friction.max(0.0))
                 .restitution(0.0)
-                .restitution_combine_rule(CoefficientCombineRule::Min);
-            world.insert(body, collider).0
+                .restitution_combine_rule(CoefficientCombineRule::Min)
+                .collision_groups(BODY_GROUPS);
+            let handle = world.insert(body, collider).0;
+            if let Some(wheels) = wheels.clone() {
+                world.insert_collider(wheels, Some(handle));
+            }
+            handle
         });
         let mut physics =
             Physics { config, world, ball, robots, wheels: [WheelSpeeds::STOP; NUM_ROBOTS], ball_roll: Vec2::zeros() };
@@ -251,10 +284,8 @@ impl Physics {
             }
             self.roll_ball(h);
             let before = from_rapier(self.world.bodies[self.ball].linvel());
-            let pinch = self.pinch_limit();
             self.world.step();
             self.bounce_spin(before);
-            self.limit_pinched_ball(pinch);
         }
         self.recover_non_finite();
     }
@@ -411,53 +442,6 @@ impl Physics {
         }
     }
 
-    /// The speed a ball pinched between two bodies (a robot and a wall, or two robots) may leave
-    /// with, or `None` if it is not pinched: it rolls between them, so no faster than the
-    /// fastest robot face it touches. A planar contact model has no such rolling constraint and
-    /// squirts a pinched ball out like a wedge. Taken before the step, while the contacts hold.
-    fn pinch_limit(&self) -> Option<f32> {
-        const TOUCH: f32 = 0.003;
-        let b = from_rapier(self.world.bodies[self.ball].translation());
-        let reach = BALL_RADIUS + TOUCH;
-        let (ax, ay) = (b.x.abs(), b.y.abs());
-        let side = ay >= HALF_WIDTH - reach;
-        let beside_goal = ax >= HALF_LENGTH - reach && ay >= GOAL_WIDTH / 2.0 - reach;
-        let in_goal = ax > HALF_LENGTH && (ay >= GOAL_WIDTH / 2.0 - reach || ax >= HALF_LENGTH + GOAL_DEPTH - reach);
-        let corner = ax + ay >= HALF_LENGTH + HALF_WIDTH - CORNER_LEG - reach * core::f32::consts::SQRT_2;
-        let mut contacts = usize::from(side) + usize::from(beside_goal || in_goal) + usize::from(corner);
-        let mut fastest: f32 = 0.0;
-        for &handle in &self.robots {
-            let robot = &self.world.bodies[handle];
-            let centre = from_rapier(robot.translation());
-            let (c, s) = (robot.rotation().cos(), robot.rotation().sin());
-            let d = b - centre;
-            let local = Vec2::new(c * d.x + s * d.y, -s * d.x + c * d.y);
-            let half = ROBOT_SIZE / 2.0;
-            let nearest = Vec2::new(local.x.clamp(-half, half), local.y.clamp(-half, half));
-            if (local - nearest).norm() <= reach {
-                contacts += 1;
-                let arm = Vec2::new(c * nearest.x - s * nearest.y, s * nearest.x + c * nearest.y);
-                let omega = robot.angvel();
-                let point = from_rapier(robot.linvel()) + Vec2::new(-omega * arm.y, omega * arm.x);
-                fastest = fastest.max(point.norm());
-            }
-        }
-        (contacts >= 2).then_some(fastest)
-    }
-
-    /// Slows a ball that was pinched before the step to its [`pinch_limit`](Self::pinch_limit),
-    /// if it left faster than that (and faster than it came in).
-    fn limit_pinched_ball(&mut self, limit: Option<f32>) {
-        let Some(limit) = limit else { return };
-        let v = from_rapier(self.world.bodies[self.ball].linvel());
-        let speed = v.norm();
-        if speed > limit && speed > 0.3 && speed.is_finite() {
-            let k = limit / speed;
-            self.world.bodies[self.ball].set_linvel(to_rapier(v * k), true);
-            self.ball_roll *= k;
-        }
-    }
-
     /// Rapier disables a body whose state became non-finite; put it back at rest instead.
     fn recover_non_finite(&mut self) {
         for i in 0..NUM_ROBOTS {
@@ -481,6 +465,31 @@ impl Physics {
             omega: body.angvel(),
         }
     }
+}
+
+/// The robot's two wheels where they stand out of its sides (left and right of its heading), as
+/// FIRASim builds them, in one collider of no mass of its own (the body's mass is the whole
+/// robot's) that only the ball meets; `None` if the wheels do not stand out.
+fn wheels(config: &PhysicsConfig) -> Option<ColliderBuilder> {
+    let thickness = finite_or(config.wheel_thickness, 0.0);
+    let radius = finite_or(config.robot.wheel_radius, 0.0);
+    if thickness <= 0.0 || radius <= 0.0 {
+        return None;
+    }
+    let wheel = |side: f32| {
+        (
+            Pose::from_translation(Vector::new(0.0, side * (ROBOT_SIZE + thickness) / 2.0)),
+            SharedShape::cuboid(radius, thickness / 2.0),
+        )
+    };
+    Some(
+        ColliderBuilder::compound(vec![wheel(-1.0), wheel(1.0)])
+            .mass(0.0)
+            .friction(config.robot_friction.max(0.0))
+            .restitution(0.0)
+            .restitution_combine_rule(CoefficientCombineRule::Min)
+            .collision_groups(WHEEL_GROUPS),
+    )
 }
 
 /// Adds the static colliders: side walls, end walls beside the goal mouths (which also form the
@@ -512,8 +521,11 @@ fn build_walls(world: &mut PhysicsWorld, config: &PhysicsConfig) {
         walls.push(ColliderBuilder::cuboid(t / 2.0, mouth).translation(back));
     }
     for wall in walls {
-        let wall =
-            wall.friction(friction).restitution(restitution).restitution_combine_rule(CoefficientCombineRule::Min);
+        let wall = wall
+            .friction(friction)
+            .restitution(restitution)
+            .restitution_combine_rule(CoefficientCombineRule::Min)
+            .collision_groups(BODY_GROUPS);
         world.insert_collider(wall, None);
     }
 }

@@ -234,6 +234,52 @@ fn penalty(f: &[&Frame]) -> Vec<Measured> {
     ]
 }
 
+/// A robot pins the ball against a wall or a still robot: how fast and far the ball gets out,
+/// over the 0.3 s after the pusher stalls (first falls below 80 % of its top speed so far).
+fn squeeze(f: &[&Frame]) -> Vec<Measured> {
+    let mut top: f32 = 0.0;
+    let stall = f.iter().find_map(|x| {
+        let v = x.robots.get("yellow0").map_or(0.0, |r| speed(*r));
+        top = top.max(v);
+        (top > 0.2 && v < 0.8 * top).then_some(x.t)
+    });
+    let Some(t0) = stall else { return vec![("ball's path in 0.3 s after the stall, m", f32::NAN, TIMING)] };
+    let window: Vec<[f32; 4]> = f.iter().filter(|x| x.t >= t0 && x.t <= t0 + 0.3).map(|x| x.ball).collect();
+    let path = window.windows(2).map(|w| Vec2::new(w[1][0] - w[0][0], w[1][1] - w[0][1]).norm()).sum();
+    let after = ball_at(f, t0 + 0.3).map_or(f32::NAN, ball_speed);
+    vec![
+        ("ball's path in 0.3 s after the stall, m", path, TIMING),
+        ("ball speed 0.3 s after the stall, m/s", after, TIMING),
+    ]
+}
+
+/// A robot carrying the ball on its front turns into an arc: the ball goes on straight and
+/// leaves it.
+fn carry_turn(probe: &Probe, f: &[&Frame]) -> Vec<Measured> {
+    let arc = probe
+        .events
+        .iter()
+        .filter(|e| e.t > 0.0)
+        .find(|e| e.wheels.iter().any(|w| w.color == "yellow" && w.id == 0 && w.left != w.right))
+        .map_or(f32::NAN, |e| e.t);
+    let speed = ball_at(f, arc + 0.3).map_or(f32::NAN, ball_speed);
+    let apart = ball_at(f, arc + 0.5)
+        .zip(robot_at(f, "yellow0", arc + 0.5))
+        .map_or(f32::NAN, |(b, r)| (Vec2::new(b[0], b[1]) - pos(r)).norm());
+    vec![
+        ("ball speed 0.3 s into the arc, m/s", speed, TIMING),
+        ("ball's distance from the robot 0.5 s into the arc, m", apart, TIMING),
+    ]
+}
+
+/// A spinning robot's corner strikes a still ball beside it.
+fn kick_by_spin(f: &[&Frame]) -> Vec<Measured> {
+    let top = f.iter().map(|x| ball_speed(x.ball)).fold(0.0, f32::max);
+    let hit = f.iter().find(|x| ball_speed(x.ball) > 0.05).map(|x| x.t);
+    let after = hit.and_then(|t| ball_at(f, t + 0.5)).map_or(f32::NAN, ball_speed);
+    vec![("ball top speed, m/s", top, TIMING), ("ball speed 0.5 s after the strike, m/s", after, TIMING)]
+}
+
 /// The figures of `probe` in `run`, chosen by the probe's name.
 pub fn figures(probe: &Probe, run: &Run) -> Vec<Measured> {
     let f = played(run);
@@ -262,6 +308,12 @@ pub fn figures(probe: &Probe, run: &Run) -> Vec<Measured> {
         robot_wall(probe, &f)
     } else if name.starts_with("penalty_") {
         penalty(&f)
+    } else if name.starts_with("squeeze_") {
+        squeeze(&f)
+    } else if name.starts_with("carry_turn") {
+        carry_turn(probe, &f)
+    } else if name.starts_with("kick_by_spin") {
+        kick_by_spin(&f)
     } else {
         Vec::new()
     }
