@@ -3,10 +3,11 @@
 frame CSVs (`coach replay FILE.rec --csv FILE.csv`), the same for our simulator's recordings and
 for `coach run` recordings made in FIRASim. Standard library only.
 
-    python3 tests/league/play_stats.py --team yellow --label FIRASim a.csv b.csv ...
+    python3 tests/league/play_stats.py --team yellow --label FIRASim a.csv b.csv@blue ...
 
 `--team` names the team whose view orients the field (its attack toward +x in the zone shares)
-and whose formations are counted; frames without it coached are left out. Frames where the referee held
+and whose formations are counted; `FILE@blue` or `FILE@yellow` names it for one file (the same
+coach plays yellow in one recording and blue in another). Frames without it coached are left out. Frames where the referee held
 play (`held` = 1) are left out. Prints one Markdown table row per call (`--header` adds the head):
 
 - ball speed: median, 90th and 99th percentile and top (vision's velocity, m/s);
@@ -45,11 +46,12 @@ def read(path, team):
                 yield row, side
 
 
-def stats(paths, team):
+def stats(paths, default_team):
     speeds, zones, forms = [], [0] * 5, Counter()
     rest = Counter()
     frames = 0
-    for path in paths:
+    for arg in paths:
+        path, _, team = arg.rpartition("@") if arg.endswith(("@yellow", "@blue")) else (arg, "", default_team)
         for row, side in read(path, team):
             frames += 1
             bx, by = float(row["ball_x"]), float(row["ball_y"])
@@ -79,7 +81,7 @@ def stats(paths, team):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("files", nargs="+", help="frame CSVs from `coach replay FILE --csv OUT`")
+    ap.add_argument("files", nargs="+", help="frame CSVs from `coach replay FILE --csv OUT`, each FILE or FILE@TEAM")
     ap.add_argument("--team", choices=["yellow", "blue"], required=True)
     ap.add_argument("--label", default="")
     ap.add_argument("--header", action="store_true")
