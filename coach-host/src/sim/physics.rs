@@ -578,6 +578,26 @@ mod tests {
         }
     }
 
+    #[test]
+    fn the_ball_meets_the_wheels_and_robots_meet_only_bodies() {
+        let stop = [WheelSpeeds::STOP; NUM_ROBOTS];
+        for (thickness, rests_at) in [(0.005, HALF_ROBOT + 0.005 + BALL_RADIUS), (0.0, HALF_ROBOT + BALL_RADIUS)] {
+            let config = PhysicsConfig { wheel_thickness: thickness, ..PhysicsConfig::default() };
+            let mut p = Physics::new(config);
+            p.place_robot(0, Vec2::zeros(), 0.0);
+            p.place_ball(Vec2::new(0.0, 0.25), Vec2::new(0.0, -0.5));
+            run(&mut p, stop, 90);
+            let y = p.ball().pos.y;
+            assert!((y - rests_at).abs() < 0.002, "wheels {thickness}: the ball stopped at {y}, not {rests_at}");
+        }
+        let mut p = field_with(Vec2::zeros(), 0.0);
+        let beside = Vec2::new(0.0, ROBOT_SIZE + 0.003);
+        p.place_robot(1, beside, 0.0);
+        run(&mut p, stop, 30);
+        let moved = (p.robots()[1].pos - beside).norm();
+        assert!(moved < 1e-4, "wheels overlapping by 7 mm pushed the robots apart by {moved} m");
+    }
+
     fn only_robot_0(w: WheelSpeeds) -> [WheelSpeeds; NUM_ROBOTS] {
         let mut c = [WheelSpeeds::STOP; NUM_ROBOTS];
         c[0] = w;
