@@ -220,8 +220,8 @@ impl TeamSkills {
         let distance = to_ball.norm();
         let on_wall = libm::fabsf(world.ball.pos.y) > HALF_WIDTH - p.wall_margin
             || libm::fabsf(world.ball.pos.x) > HALF_LENGTH - p.wall_margin;
-        let toward_ball = normalized_or(ball - robot.pos, aim);
-        let aligned = toward_ball.dot(&aim) > p.push_alignment;
+        let alignment = normalized_or(ball - robot.pos, aim).dot(&aim);
+        let aligned = alignment > p.push_alignment;
         let contested = world.theirs.iter().flatten().any(|r| (r.pos - world.ball.pos).norm() < 0.09);
         let stalled = contested && world.ball.vel.norm() < 0.08 && distance < 0.07;
         if (on_wall && distance < field::ROBOT_SIZE && !aligned) || stalled {
@@ -229,7 +229,6 @@ impl TeamSkills {
             return Action::Spin(sign * self.motion.max_turn_rate);
         }
         let in_front = (robot.pos - ball).dot(&aim) > -0.02;
-        let alignment = toward_ball.dot(&aim);
         if distance < 0.3 && !in_front && alignment > p.push_alignment - PUSH_BLEND {
             // Between lining up behind the ball and pushing it, the target slides from the spot
             // behind the ball to the point past it as the alignment grows through the blend: a

@@ -29,11 +29,9 @@ HALF_LENGTH, HALF_WIDTH = 0.75, 0.65
 ZONES = [-0.45, -0.15, 0.15, 0.45]
 
 
-def percentile(values, q):
-    if not values:
-        return float("nan")
-    s = sorted(values)
-    return s[min(len(s) - 1, int(q * (len(s) - 1) + 0.5))]
+def percentile(ordered, q):
+    """The q-th quantile of an already sorted, non-empty list (nearest rank)."""
+    return ordered[min(len(ordered) - 1, int(q * (len(ordered) - 1) + 0.5))]
 
 
 def read(path, team):
@@ -89,6 +87,7 @@ def main():
     frames, speeds, rest, zones, forms = stats(args.files, args.team)
     if frames == 0:
         sys.exit("no frame in play")
+    speeds.sort()
     if args.header:
         print("| matches | frames in play | ball speed p50 / p90 / p99 / top, m/s | ball at rest | at rest: free / one robot / two+ / wall and robot | ball in fifths of the field, own end first | formations |")
         print("|---|---|---|---|---|---|---|")
@@ -96,7 +95,7 @@ def main():
     top = ", ".join("%s %.0f %%" % (f, 100.0 * n / frames) for f, n in forms.most_common(3))
     print("| %s (%d) | %d | %.2f / %.2f / %.2f / %.2f | %s | %s / %s / %s / %s | %s | %s |" % (
         args.label, len(args.files), frames,
-        percentile(speeds, 0.5), percentile(speeds, 0.9), percentile(speeds, 0.99), max(speeds),
+        percentile(speeds, 0.5), percentile(speeds, 0.9), percentile(speeds, 0.99), speeds[-1],
         share(rest["all"]), share(rest["free"]), share(rest["one"]), share(rest["two"]), share(rest["wall"]),
         " · ".join("%.0f" % (100.0 * z / frames) for z in zones), top))
 

@@ -71,9 +71,7 @@ impl ActionKind {
             _ => Err(PyValueError::new_err(format!("action must be 'discrete' or 'continuous', not {text:?}"))),
         }
     }
-}
 
-impl ActionKind {
     /// The formation one Python action names: an int, or an array of 3 float32.
     pub fn formation(self, action: &Bound<'_, PyAny>) -> PyResult<Formation> {
         match self {
