@@ -55,7 +55,8 @@ pub struct SkillParams {
     pub push_alignment: f32,
     /// Distance to the ball within which a defender or goalkeeper clears it.
     pub clear_distance: f32,
-    /// A ball within this distance of a wall counts as on the wall.
+    /// A ball within this distance of a wall counts as on the wall: no robot fits between them
+    /// (0.1 m: a robot beside the ball on the wall side would need the ball 0.097 m off the wall).
     pub wall_margin: f32,
     /// Distance between robots sharing a line.
     pub spread: f32,
@@ -86,7 +87,7 @@ impl Default for SkillParams {
             push_through: 0.25,
             push_alignment: 0.85,
             clear_distance: 0.13,
-            wall_margin: 0.06,
+            wall_margin: 0.1,
             spread: 0.14,
             max_lead_time: 0.6,
             shot_y: 0.12,
@@ -133,6 +134,13 @@ const FIELD_CLAMP_Y: f32 = HALF_WIDTH - 0.055;
 /// Half-width of the band of alignment (about the push threshold) across which the attacker's
 /// target slides from behind the ball to past it.
 const PUSH_BLEND: f32 = 0.05;
+
+/// How far behind the ball (along the aim, metres) the attacker must be to count as behind it.
+const BEHIND_MARGIN: f32 = 0.02;
+
+/// Depth (metres) of the band behind [`BEHIND_MARGIN`] over which the attacker's target slides
+/// from the spot beside the ball, where it goes round, to the spot behind it.
+const ROUND_BLEND: f32 = 0.04;
 
 fn clamp_to_field(p: Vec2) -> Vec2 {
     Vec2::new(p.x.clamp(-FIELD_CLAMP_X, FIELD_CLAMP_X), p.y.clamp(-FIELD_CLAMP_Y, FIELD_CLAMP_Y))
@@ -228,7 +236,8 @@ impl TeamSkills {
             let sign = if cross(to_ball, aim) >= 0.0 { 1.0 } else { -1.0 };
             return Action::Spin(sign * self.motion.max_turn_rate);
         }
-        let in_front = (robot.pos - ball).dot(&aim) > -0.02;
+        let front = (robot.pos - ball).dot(&aim);
+        let in_front = front > -BEHIND_MARGIN;
         if distance < 0.3 && !in_front && alignment > p.push_alignment - PUSH_BLEND {
             // Between lining up behind the ball and pushing it, the target slides from the spot
             // behind the ball to the point past it as the alignment grows through the blend: a
@@ -244,14 +253,19 @@ impl TeamSkills {
             let target = Target::point(keep_out_of_area(clamp_to_field(ball + aim * p.push_through), Goal::Own));
             return Action::Drive { target, avoid_ball: false };
         }
-        let spot = if in_front {
-            // Go round the ball on the side the robot is already on, then line up behind it.
-            let beside = Vec2::new(-aim.y, aim.x);
-            let sign = if beside.dot(&(robot.pos - ball)) >= 0.0 { 1.0 } else { -1.0 };
-            ball + beside * (sign * 2.0 * p.approach_distance) - aim * (p.approach_distance / 2.0)
-        } else {
-            ball - aim * p.approach_distance
-        };
+        // Go round the ball on the side the robot is already on, then line up behind it. The
+        // target slides from the one spot to the other as the robot gets behind the ball, for the
+        // reason the push blends in: on a hard edge between them a robot turning toward the spot
+        // behind can step back in front, and then chase the two spots in turn for ever.
+        let beside = Vec2::new(-aim.y, aim.x);
+        let sign = if beside.dot(&(robot.pos - ball)) >= 0.0 { 1.0 } else { -1.0 };
+        let around = ball + beside * (sign * 2.0 * p.approach_distance) - aim * (p.approach_distance / 2.0);
+        let behind = ball - aim * p.approach_distance;
+        let w = ((front + BEHIND_MARGIN + ROUND_BLEND) / ROUND_BLEND).clamp(0.0, 1.0);
+        let blended = keep_out_of_area(clamp_to_field(behind + (around - behind) * w), Goal::Own);
+        // Near a wall both spots are clamped onto one line, where the robot can reach a blend
+        // and stand on it; there it heads for the spot behind.
+        let spot = if (blended - robot.pos).norm() < 2.0 * self.motion.arrive_radius { behind } else { blended };
         let target = Target::point(keep_out_of_area(clamp_to_field(spot), Goal::Own));
         Action::Drive { target, avoid_ball: in_front }
     }

@@ -13,15 +13,17 @@
 //! track gives in slow spins (10 and 30 rad/s) and at 104–106 % in fast ones (60 and 100 rad/s),
 //! and in the 30/60 rad/s arc it turns tighter and tighter after the first second while it slows
 //! (a 3D robot leaning on its casters and wheel rims). Our planar robot has one track, fitted to
-//! the slow spins, so it turns 10–16 % slower than FIRASim in those three probes.
+//! the slow spins, so it turns 10–16 % slower than FIRASim in those three probes. How a turn
+//! starts does match: the 30/60 arc has turned 2.30 rad after 1 s (FIRASim 2.37), and a robot
+//! told (0, 60) pivots on its still wheel from the first step (`arc_0_60`).
 //!
 //! **Squeezed balls.** A robot that drives the ball into a wedge against another robot squeezes
 //! it out as FIRASim does (`squeeze_robot_wedge` holds), but against a wall FIRASim's ODE contacts
 //! throw the wedged ball out at 1.5–2.5 m/s (`squeeze_wall_wedge`) where our planar contacts,
 //! friction 0.5 on both faces, jam it as a roller in a wedge jams; lower friction would free it
 //! but also speed up the balls that FIRASim lets slide out slowly along the wall when pushed
-//! square on (`squeeze_wall_w30`, `squeeze_wall_w60`, whose speeds hold and whose paths are
-//! 20–23 % off). A ball pushed square into a still robot's back (`squeeze_robot_w60`) slides off
+//! square on (`squeeze_wall_w30`, `squeeze_wall_w60`, whose speeds hold; the w60 path is 20 %
+//! short). A ball pushed square into a still robot's back (`squeeze_robot_w60`) slides off
 //! at twice FIRASim's speed.
 
 use coach_host::sim::physics::PhysicsConfig;

@@ -33,11 +33,13 @@ fn yellow_world(physics: &Physics, seen: &[usize]) -> World {
     World::from_raw(&raw, TeamColor::Yellow, Side::Left).expect("simulated vision is valid")
 }
 
-/// A field with every robot parked against the side walls, out of play.
+/// A field with every robot parked out of play, side by side against a side wall in the own
+/// half. The skills do not see them, so they stand close enough together that the ball cannot
+/// roll into a gap between them where no robot could reach it.
 fn empty_field() -> Physics {
     let mut p = Physics::new(PhysicsConfig::default());
     for i in 0..NUM_ROBOTS {
-        let x = -0.45 + 0.18 * i as f32;
+        let x = -0.58 + 0.078 * i as f32;
         p.place_robot(i, Vec2::new(x, -0.60), 0.0);
     }
     p

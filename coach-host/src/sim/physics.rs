@@ -6,7 +6,10 @@
 //! **Robots** are 2.4 kg boxes on two wheels and two casters, as FIRASim builds them. Each wheel
 //! is a velocity servo (FIRASim's ODE motor): it pushes the body toward the speed its command
 //! implies with a force bounded by the motor's torque over the wheel radius, and within the tyre's
-//! friction ellipse (forward and sideways grip differ). The casters cannot roll along the robot's
+//! friction ellipse (forward and sideways grip differ). The two servos are solved together as two
+//! bounded constraints, so one that saturates leaves the other holding its own speed: told (0, 60)
+//! from rest, the robot pivots on its still wheel at once (FIRASim's `arc_0_60`), and told (30, 60)
+//! it goes straight until the slower wheel reaches its speed, then turns (`turn_30_60`). The casters cannot roll along the robot's
 //! axis, so driving forward or backward drags them with a constant (Coulomb) force, while they
 //! roll freely sideways and when the robot spins. Together these give FIRASim's slow start
 //! (≈ 1.2 m/s²), its hard braking, and a stopped robot that a pusher cannot shove: a robot told to
@@ -358,22 +361,23 @@ impl Physics {
         let expected_drag = if v_forward.abs() > 1e-4 { -v_forward.signum() * caster } else { 0.0 };
         let left_gap = w.left * r - (v_forward - omega * half_track);
         let right_gap = w.right * r - (v_forward + omega * half_track);
-        let push = m * (left_gap + right_gap) / 2.0 * drive_gain - expected_drag;
-        let twist = inertia * (right_gap - left_gap) / model.wheel_base * drive_gain / model.wheel_base;
         let motor = (c.motor_max_torque.max(0.0) / r.max(1e-6)) * h;
+        let load = share * weight;
+        let bound = motor.min(c.tyre_grip_forward.max(0.0) * load);
+        let driven = wheel_impulses(
+            m,
+            inertia,
+            half_track,
+            [left_gap * drive_gain, right_gap * drive_gain],
+            -expected_drag,
+            bound,
+        );
         let slide = -m * v_side / 2.0;
-        let mut long = 0.0;
-        let mut lateral = 0.0;
-        let mut torque = 0.0;
-        for (sign, wanted) in [(-1.0, push / 2.0 - twist), (1.0, push / 2.0 + twist)] {
-            let load = share * weight;
-            let grip_forward = c.tyre_grip_forward.max(0.0) * load;
-            let driven = wanted.clamp(-motor, motor).clamp(-grip_forward, grip_forward);
-            let sideways = slide.clamp(-c.tyre_grip_sideways.max(0.0) * load, c.tyre_grip_sideways.max(0.0) * load);
-            long += driven;
-            lateral += sideways;
-            torque += sign * driven * half_track;
-        }
+        let grip_sideways = c.tyre_grip_sideways.max(0.0) * load;
+        let sideways = slide.clamp(-grip_sideways, grip_sideways);
+        let mut long = driven[0] + driven[1];
+        let lateral = 2.0 * sideways;
+        let torque = (driven[1] - driven[0]) * half_track;
         let coasting = v_forward + long / m;
         long -= coasting.signum() * caster.min(m * coasting.abs());
         // The wheels' own spin takes part of every change of speed while they roll.
@@ -530,6 +534,32 @@ fn build_walls(world: &mut PhysicsWorld, config: &PhysicsConfig) {
     }
 }
 
+/// The forward impulses of the left and right wheels of a robot of mass `m` and moment of inertia
+/// `inertia` with wheels `half_track` from its centre line, that change each wheel's ground speed
+/// by `gaps` (m/s) while pushing `extra` (N·s, split evenly) against the casters, each within
+/// `±bound`. Each wheel is its own motor, a velocity constraint with a force limit, as ODE's are:
+/// when one saturates the other still holds its own speed, so a robot told to turn on one wheel
+/// pivots on it from the start rather than lurching forward first.
+fn wheel_impulses(m: f32, inertia: f32, half_track: f32, gaps: [f32; 2], extra: f32, bound: f32) -> [f32; 2] {
+    // An impulse at one wheel changes its own ground speed by `own` per N·s and the other's by
+    // `cross` (negative for a robot whose track is wide for its inertia).
+    let lever = half_track * half_track / inertia.max(1e-9);
+    let (own, cross) = (1.0 / m + lever, 1.0 / m - lever);
+    let want = [gaps[0] + extra / m, gaps[1] + extra / m];
+    let det = own * own - cross * cross;
+    let exact = [(own * want[0] - cross * want[1]) / det, (own * want[1] - cross * want[0]) / det];
+    if exact.iter().all(|j| j.abs() <= bound) {
+        return exact;
+    }
+    // Projected Gauss–Seidel on the two bounded constraints; |cross| < own, so it converges.
+    let mut j = [0.0f32; 2];
+    for _ in 0..12 {
+        j[0] = ((want[0] - cross * j[1]) / own).clamp(-bound, bound);
+        j[1] = ((want[1] - cross * j[0]) / own).clamp(-bound, bound);
+    }
+    j
+}
+
 /// Fraction of the remaining gap a first-order lag with time constant `tau` closes in `h`.
 fn lag_gain(h: f32, tau: f32) -> f32 {
     if tau > 0.0 { 1.0 - (-h / tau).exp() } else { 1.0 }
@@ -634,6 +664,32 @@ mod tests {
         run(&mut p, only_robot_0(wheels(30.0, 20.0)), 40);
         let r = robot(&p, 0);
         assert!(r.heading < -0.2 && r.pos.y < 0.0 && r.pos.x > 0.05, "{r:?}");
+    }
+
+    #[test]
+    fn a_robot_told_to_turn_on_one_wheel_pivots_on_it_from_the_start() {
+        let mut p = field_with(Vec2::zeros(), 0.0);
+        run(&mut p, only_robot_0(wheels(0.0, 60.0)), 12);
+        let r = robot(&p, 0);
+        let half_track = PhysicsConfig::default().robot.wheel_base / 2.0;
+        let left_wheel = r.pos + Vec2::new(-r.heading.sin(), r.heading.cos()) * half_track;
+        assert!(r.heading > 0.25, "FIRASim has turned 0.34 rad by 0.2 s: {r:?}");
+        assert!((left_wheel - Vec2::new(0.0, half_track)).norm() < 0.01, "the held wheel stays put: {left_wheel:?}");
+    }
+
+    #[test]
+    fn wheel_impulses_are_exact_when_free_and_bounded_when_not() {
+        let (m, inertia, half_track) = (2.4, 2.4 * ROBOT_SIZE * ROBOT_SIZE / 6.0, 0.0375);
+        let free = wheel_impulses(m, inertia, half_track, [0.01, 0.02], 0.0, 1.0);
+        let lever = half_track * half_track / inertia;
+        let change = |j: [f32; 2], k: usize| j[k] * (1.0 / m + lever) + j[1 - k] * (1.0 / m - lever);
+        assert!((change(free, 0) - 0.01).abs() < 1e-6 && (change(free, 1) - 0.02).abs() < 1e-6, "{free:?}");
+        let bound = 0.01;
+        let held = wheel_impulses(m, inertia, half_track, [0.0, 1.0], 0.0, bound);
+        assert_eq!(held[1], bound, "the far wheel saturates: {held:?}");
+        assert!(held[0].abs() < bound && change(held, 0).abs() < 1e-6, "the still wheel holds its speed: {held:?}");
+        let both = wheel_impulses(m, inertia, half_track, [1.0, 2.0], 0.0, bound);
+        assert_eq!(both, [bound, bound], "both saturated push straight, as FIRASim's 30/60 start does");
     }
 
     #[test]

@@ -113,6 +113,28 @@ fn turning(f: &[&Frame], from: f32, to: f32) -> Vec<Measured> {
     vec![("turn rate, rad/s", omega, SPEED), ("speed while turning, m/s", v, Tolerance::Absolute(0.03))]
 }
 
+/// How far a robot started from rest has turned by `t` (its heading read without unwrapping, so
+/// for turns under π).
+fn heading_at(f: &[&Frame], t: f32) -> f32 {
+    let start = robot_at(f, "yellow0", 0.0).map_or(f32::NAN, |r| r[2]);
+    robot_at(f, "yellow0", t).map_or(f32::NAN, |r| r[2] - start)
+}
+
+/// A turn on unequal wheels from rest: how soon it starts. A wheel held at its command while the
+/// other is still speeding up sets the early heading (a robot pivoting on a still wheel turns
+/// from the first step).
+fn turn_start(f: &[&Frame]) -> Vec<Measured> {
+    let moved = match (robot_at(f, "yellow0", 0.0), robot_at(f, "yellow0", 0.3)) {
+        (Some(a), Some(b)) => (pos(b) - pos(a)).norm(),
+        _ => f32::NAN,
+    };
+    vec![
+        ("heading turned in 0.3 s, rad", heading_at(f, 0.3), TIMING),
+        ("heading turned in 0.5 s, rad", heading_at(f, 0.5), TIMING),
+        ("distance in the first 0.3 s, m", moved, TIMING),
+    ]
+}
+
 fn ball_roll(probe: &Probe, f: &[&Frame]) -> Vec<Measured> {
     let t0 = launch(probe);
     let at = |t: f32| ball_at(f, t0 + t).map_or(f32::NAN, ball_speed);
@@ -289,7 +311,11 @@ pub fn figures(probe: &Probe, run: &Run) -> Vec<Measured> {
     } else if name.starts_with("spin_") {
         turning(&f, 0.5, wheels_off(probe) - 0.1)
     } else if name.starts_with("turn_") {
-        turning(&f, 0.8, wheels_off(probe) - 0.1)
+        let mut all = turning(&f, 0.8, wheels_off(probe) - 0.1);
+        all.push(("heading turned in 1.0 s, rad", heading_at(&f, 1.0), TIMING));
+        all
+    } else if name.starts_with("arc_") {
+        turn_start(&f)
     } else if name == "ball_roll_0.5" {
         ball_roll(probe, &f)
     } else if name.starts_with("ball_roll_") {
