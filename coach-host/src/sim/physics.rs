@@ -129,6 +129,12 @@ pub struct PhysicsConfig {
     pub caster_friction: f32,
     /// Friction coefficient of robot–robot, robot–wall and robot–ball contacts (FIRASim: 0.5).
     pub robot_friction: f32,
+    /// Friction of the ball against robots and walls; the lower of it and theirs applies
+    /// (FIRASim: 0.5, as the robots'). Lower values let a ball squeezed in a wedge out faster:
+    /// 0.2 brings the wall wedge close to FIRASim's and match restarts replayed from FIRASim's
+    /// recordings much closer (`docs/league.md`), but throws a ball out of a wedge between two
+    /// robots half as fast again as FIRASim does.
+    pub ball_friction: f32,
     /// How far each wheel stands out of the robot's side, m (FIRASim: its 0.005 m wheel
     /// thickness): the ball meets a wheel, as long as the wheel's diameter, on each side of the
     /// body; robots and walls meet the body only, as in FIRASim. 0 leaves the wheels out.
@@ -168,6 +174,7 @@ impl Default for PhysicsConfig {
             tyre_grip_sideways: 1.0,
             caster_friction: 1.0,
             robot_friction: 0.5,
+            ball_friction: 0.5,
             wheel_thickness: 0.005,
             ball_mass: 0.043,
             ball_wall_restitution: 0.5,
@@ -232,7 +239,8 @@ impl Physics {
             .mass(config.ball_mass)
             .restitution(config.ball_wall_restitution.max(0.0))
             .restitution_combine_rule(CoefficientCombineRule::Min)
-            .friction(config.robot_friction.max(0.0))
+            .friction(finite_or(config.ball_friction, 0.5).max(0.0))
+            .friction_combine_rule(CoefficientCombineRule::Min)
             .collision_groups(BALL_GROUPS)
             .active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS);
         let (ball, _) = world.insert(ball_body, ball_collider);
