@@ -2,7 +2,7 @@
 //! robots and ball end up from where FIRASim's went.
 //!
 //! ```text
-//! cargo run --release -p coach-host --example league_replay -- YELLOW.rec BLUE.rec [SECONDS]
+//! cargo run --release -p coach-host --example league_replay -- YELLOW.rec BLUE.rec [SECONDS [PHYSICS.json]]
 //! ```
 //!
 //! The two recordings are the two `coach run --record` files of one match played in FIRASim
@@ -11,9 +11,11 @@
 //! each frame then carries both teams' wheel commands. Every `GAME_ON` starts a segment from
 //! still robots and a still ball (the referee held play for seconds before): our simulation is
 //! placed as FIRASim's vision shows it and driven with the recorded commands for `SECONDS`
-//! (default 1.5), a command acting one FIRASim step after the vision that prompted it. FIRASim
-//! advances 16 ms a step on a 17 ms wall-clock timer and sends one frame a step, so each recorded
-//! frame is stepped as 16 ms (a longer gap in the recording as several steps).
+//! (default 1.5), a command acting one FIRASim step after the vision that prompted it, on the
+//! physics of `PHYSICS.json` (any of `PhysicsConfig`'s fields; default FIRASim's). FIRASim
+//! advances 16 ms a step and sends one frame a step (a match's recording holds about one frame
+//! per 17 ms of its wall-clock timer), so each recorded frame is stepped as 16 ms; the arrival
+//! times jitter too much to count steps by.
 //!
 //! One CSV line per segment on standard output (the restart, when, the mean robot position
 //! error and the ball error after 0.5 / 1.0 / 1.5 s, both balls' top speeds and how far each
@@ -30,9 +32,8 @@ use coach_host::recording::format::FrameRecord;
 use coach_host::recording::reader::Recording;
 use coach_host::sim::physics::{NUM_ROBOTS, Physics, PhysicsConfig};
 
-/// FIRASim's simulated time per step, and the wall-clock period of its step timer, seconds.
+/// FIRASim's simulated time per step, seconds.
 const FIRASIM_STEP: f32 = 0.016;
-const FIRASIM_TIMER: f64 = 0.017;
 
 /// A frame of the match with both teams' commands.
 struct Paired {
@@ -106,11 +107,11 @@ struct Segment {
     ball_travel: [f32; 2],
 }
 
-fn replay(frames: &[Paired], start: usize, seconds: f64) -> Option<Segment> {
+fn replay(frames: &[Paired], start: usize, seconds: f64, config: &PhysicsConfig) -> Option<Segment> {
     let first = &frames[start];
     let ball0 = first.raw.ball?;
     let ball0 = Vec2::new(ball0.x, ball0.y);
-    let mut physics = Physics::new(PhysicsConfig::default());
+    let mut physics = Physics::new(*config);
     for (slot, pos, heading) in robots_of(&first.raw) {
         physics.place_robot(slot, pos, heading);
     }
@@ -120,10 +121,7 @@ fn replay(frames: &[Paired], start: usize, seconds: f64) -> Option<Segment> {
     let mut k = start;
     while k + 1 < frames.len() && frames[k + 1].time - first.time < seconds {
         let commands = if k > start { frames[k - 1].wheels } else { [WheelSpeeds::STOP; NUM_ROBOTS] };
-        let steps = ((frames[k + 1].time - frames[k].time) / FIRASIM_TIMER).round().clamp(1.0, 10.0) as usize;
-        for _ in 0..steps {
-            physics.step_frame(&commands, FIRASIM_STEP);
-        }
+        physics.step_frame(&commands, FIRASIM_STEP);
         k += 1;
         let elapsed = frames[k].time - first.time;
         let Some(theirs) = frames[k].raw.ball else { continue };
@@ -150,11 +148,18 @@ fn replay(frames: &[Paired], start: usize, seconds: f64) -> Option<Segment> {
 fn main() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let (Some(yellow), Some(blue)) = (args.first(), args.get(1)) else {
-        bail!("usage: league_replay YELLOW.rec BLUE.rec [SECONDS]");
+        bail!("usage: league_replay YELLOW.rec BLUE.rec [SECONDS [PHYSICS.json]]");
     };
     let seconds: f64 = match args.get(2) {
         Some(s) => s.parse().with_context(|| format!("SECONDS: {s:?} is not a number"))?,
         None => 1.5,
+    };
+    let config: PhysicsConfig = match args.get(3) {
+        Some(path) => {
+            let text = std::fs::read_to_string(path).with_context(|| format!("reading {path}"))?;
+            serde_json::from_str(&text).with_context(|| format!("{path}: not a physics configuration"))?
+        }
+        None => PhysicsConfig::default(),
     };
     let frames = pair(&read(yellow)?, &read(blue)?);
     if frames.is_empty() {
@@ -165,7 +170,7 @@ fn main() -> Result<()> {
     );
     let mut all = Vec::new();
     for start in (0..frames.len()).filter(|&i| frames[i].game_on) {
-        let Some(s) = replay(&frames, start, seconds) else { continue };
+        let Some(s) = replay(&frames, start, seconds, &config) else { continue };
         println!(
             "{},{:.1},{:.3},{:.3},{:.3},{:.3},{:.2},{:.2},{:.3},{:.3}",
             frames[start].restart,
