@@ -265,9 +265,12 @@ impl TeamSkills {
         let blended = keep_out_of_area(clamp_to_field(behind + (around - behind) * w), Goal::Own);
         // Near a wall both spots are clamped onto one line, where the robot can reach a blend
         // and stand on it; there it heads for the spot behind.
-        let spot = if (blended - robot.pos).norm() < 2.0 * self.motion.arrive_radius { behind } else { blended };
-        let target = Target::point(keep_out_of_area(clamp_to_field(spot), Goal::Own));
-        Action::Drive { target, avoid_ball: in_front }
+        let spot = if (blended - robot.pos).norm() < 2.0 * self.motion.arrive_radius {
+            keep_out_of_area(clamp_to_field(behind), Goal::Own)
+        } else {
+            blended
+        };
+        Action::Drive { target: Target::point(spot), avoid_ball: in_front }
     }
 
     /// A supporting attacker's action: wait behind the play, out of the opponent's area.

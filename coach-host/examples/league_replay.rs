@@ -30,6 +30,7 @@ use coach_core::robot::WheelSpeeds;
 use coach_core::world::RawFrame;
 use coach_host::recording::format::FrameRecord;
 use coach_host::recording::reader::Recording;
+use coach_host::recording::run_event::RunEvent;
 use coach_host::sim::physics::{NUM_ROBOTS, Physics, PhysicsConfig};
 
 /// FIRASim's simulated time per step, seconds.
@@ -79,12 +80,12 @@ fn pair(yellow: &[FrameRecord], blue: &[FrameRecord]) -> Vec<Paired> {
         let (Some(team), Some(key)) = (f.teams.first(), vision_key(&f.raw)) else { continue };
         let Some(b) = blue_wheels.get(&key) else { continue };
         let mut game_on = false;
-        for call in f.events.iter().filter(|e| e.json.contains("\"referee\"")) {
-            let command = call.json.split("\"command\":\"").nth(1).and_then(|s| s.split('"').next()).unwrap_or("");
-            if command == "GAME_ON" {
-                game_on = true;
-            } else if command != "STOP" && !command.is_empty() {
-                restart = command.to_owned();
+        for event in f.events.iter().filter_map(|e| serde_json::from_str::<RunEvent>(&e.json).ok()) {
+            let RunEvent::Referee { command, .. } = event else { continue };
+            match command.as_str() {
+                "GAME_ON" => game_on = true,
+                "STOP" => {}
+                _ => restart = command,
             }
         }
         let y = team.wheels;

@@ -7,8 +7,9 @@ for `coach run` recordings made in FIRASim. Standard library only.
 
 `--team` names the team whose view orients the field (its attack toward +x in the zone shares)
 and whose formations are counted; `FILE@blue` or `FILE@yellow` names it for one file (the same
-coach plays yellow in one recording and blue in another). Frames without it coached are left out. Frames where the referee held
-play (`held` = 1) are left out. Prints one Markdown table row per call (`--header` adds the head):
+coach plays yellow in one recording and blue in another). Frames without it coached are left
+out, and so are frames where the referee held play (`held` = 1). Prints one Markdown table row
+per call (`--header` adds the head):
 
 - ball speed: median, 90th and 99th percentile and top (vision's velocity, m/s);
 - share of play with the ball at rest (below 0.05 m/s), and of that: nobody within 0.1 m, one

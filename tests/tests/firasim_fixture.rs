@@ -126,22 +126,24 @@ fn every_required_probe_was_recorded() {
 #[test]
 fn ball_friction_trades_the_wall_wedge_against_the_robot_wedge() {
     let (_, fixture) = fixtures().into_iter().next().expect("a fixture");
-    let speed = |config: &PhysicsConfig, probe: &str| {
-        compare(&fixture, config)
-            .into_iter()
-            .find(|f| f.probe == probe && f.what.starts_with("ball speed 0.3 s after the stall"))
-            .map(|f| (f.ours, f.reference))
-            .expect("the probe's figure")
+    let exit_speeds = |config: &PhysicsConfig| {
+        let figures = compare(&fixture, config);
+        let speed = |probe: &str| {
+            figures
+                .iter()
+                .find(|f| f.probe == probe && f.what.starts_with("ball speed 0.3 s after the stall"))
+                .map(|f| (f.ours, f.reference))
+                .expect("the probe's figure")
+        };
+        (speed("squeeze_wall_wedge"), speed("squeeze_robot_wedge"))
     };
     let low = PhysicsConfig { ball_friction: 0.2, ..PhysicsConfig::default() };
-    let (wall_default, wall_firasim) = speed(&PhysicsConfig::default(), "squeeze_wall_wedge");
-    let (wall_low, _) = speed(&low, "squeeze_wall_wedge");
+    let ((wall_default, wall_firasim), (robot_default, robot_firasim)) = exit_speeds(&PhysicsConfig::default());
+    let ((wall_low, _), (robot_low, _)) = exit_speeds(&low);
     assert!(
         wall_default < 0.5 * wall_firasim && wall_low > 0.75 * wall_firasim,
         "{wall_default} {wall_low} {wall_firasim}"
     );
-    let (robot_default, robot_firasim) = speed(&PhysicsConfig::default(), "squeeze_robot_wedge");
-    let (robot_low, _) = speed(&low, "squeeze_robot_wedge");
     assert!(
         (robot_default / robot_firasim - 1.0).abs() < 0.15 && robot_low > 1.3 * robot_firasim,
         "{robot_default} {robot_low} {robot_firasim}"

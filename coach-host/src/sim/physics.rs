@@ -8,10 +8,10 @@
 //! implies with a force bounded by the motor's torque over the wheel radius, and within the tyre's
 //! friction ellipse (forward and sideways grip differ). The two servos are solved together as two
 //! bounded constraints, so one that saturates leaves the other holding its own speed: told (0, 60)
-//! from rest, the robot pivots on its still wheel at once (FIRASim's `arc_0_60`), and told (30, 60)
-//! it goes straight until the slower wheel reaches its speed, then turns (`turn_30_60`). The casters cannot roll along the robot's
-//! axis, so driving forward or backward drags them with a constant (Coulomb) force, while they
-//! roll freely sideways and when the robot spins. Together these give FIRASim's slow start
+//! from rest, the robot pivots on its still wheel at once (FIRASim's `arc_0_60`), and told
+//! (30, 60) it goes straight until the slower wheel reaches its speed, then turns (`turn_30_60`).
+//! The casters cannot roll along the robot's axis, so driving forward or backward drags them with
+//! a constant (Coulomb) force, while they roll freely sideways and when the robot spins. Together these give FIRASim's slow start
 //! (≈ 1.2 m/s²), its hard braking, and a stopped robot that a pusher cannot shove: a robot told to
 //! stand still brakes with both motors and the casters. Contacts are inelastic with friction 0.5.
 //! The ball also meets the wheels, which stand 5 mm out of each side over the wheel's diameter
@@ -231,7 +231,7 @@ impl Physics {
             .can_sleep(false)
             .angular_damping(finite_or(config.ball_angular_damping, 0.0).max(0.0));
         // Restitution combines by the minimum: the walls' value with a wall, the robots' 0 with a
-        // robot. Friction is the robots' with everything. The active hook (a no-op: `step` runs
+        // robot. Friction is the lower of the ball's and the other body's. The active hook (a no-op: `step` runs
         // with no hooks) keeps rapier from recycling the ball's contacts between steps, which
         // freezes their normals and jams a ball rolling between a robot and another body; FIRASim
         // lets such a ball out.
