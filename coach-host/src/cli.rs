@@ -16,6 +16,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
 use crate::sim::game::{self, MatchConfig, MatchResult};
+use crate::sim::physics::PhysicsConfig;
 use crate::sim::realism::RealismSummary;
 use crate::sim::referee::RefereeConfig;
 use crate::team::TeamSpec;
@@ -94,6 +95,10 @@ struct PlayArgs {
     /// Record the match to FILE (with several matches, match of seed S goes to FILE-S.EXT).
     #[arg(long, value_name = "FILE")]
     record: Option<std::path::PathBuf>,
+    /// Play on the physics in FILE (JSON, or TOML if it ends in .toml): any `PhysicsConfig` field,
+    /// the rest FIRASim's defaults.
+    #[arg(long, value_name = "FILE")]
+    physics: Option<std::path::PathBuf>,
     #[command(flatten)]
     view: crate::view::LiveArgs,
 }
@@ -131,6 +136,17 @@ enum BenchWhat {
 
 fn match_config(seed: u64, half_secs: f32) -> MatchConfig {
     MatchConfig { seed, referee: RefereeConfig { half_secs, ..RefereeConfig::default() }, ..MatchConfig::default() }
+}
+
+/// The physics a `--physics` file describes: JSON, or TOML when its name ends in `.toml`.
+pub fn physics_file(path: &std::path::Path) -> Result<PhysicsConfig> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading physics file {}", path.display()))?;
+    let parsed = if path.extension().is_some_and(|e| e == "toml") {
+        toml::from_str(&text).map_err(anyhow::Error::from)
+    } else {
+        serde_json::from_str(&text).map_err(anyhow::Error::from)
+    };
+    parsed.with_context(|| format!("physics file {} is not a PhysicsConfig", path.display()))
 }
 
 fn describe(r: &MatchResult) -> String {
@@ -188,6 +204,8 @@ fn play(args: &PlayArgs) -> Result<()> {
     };
     let yellow = args.yellow.clone().unwrap_or(default_yellow);
     let blue = args.blue.clone().unwrap_or(default_blue);
+    let physics = args.physics.as_deref().map(physics_file).transpose()?.unwrap_or_default();
+    let match_config = |seed, half_secs| MatchConfig { physics, ..match_config(seed, half_secs) };
     let bar = if args.matches > 1 && !args.json {
         let bar = ProgressBar::new(u64::from(args.matches));
         bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} matches, {elapsed} elapsed, eta {eta}")?);

@@ -74,3 +74,37 @@ fn bad_arguments_exit_2_with_a_clear_message() {
         assert!(err.contains(says), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn a_physics_file_sets_the_match_physics_and_a_bad_one_is_refused() {
+    let dir = std::env::temp_dir().join(format!("coach-play-physics-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = |name: &str, text: &str| {
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        path.to_string_lossy().into_owned()
+    };
+    let digest = |physics: Option<&str>| {
+        let mut args = vec!["play", "--half-secs", "10", "--seed", "3", "--json", "--yellow", "balanced"];
+        args.extend(physics.map(|p| ["--physics", p]).into_iter().flatten());
+        let out = coach(&args);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+        v["digest"].as_str().expect("a digest").to_owned()
+    };
+    let default = digest(None);
+    assert_eq!(digest(Some(&file("empty.json", "{}"))), default, "an empty file is FIRASim's physics");
+    let json = digest(Some(&file("slippery.json", r#"{"ball_friction": 0.2}"#)));
+    assert_ne!(json, default, "the file's ball friction is used");
+    assert_eq!(digest(Some(&file("slippery.toml", "ball_friction = 0.2\n"))), json, "TOML says the same");
+    for (path, says) in [
+        (file("typo.json", r#"{"ball_fricton": 0.2}"#), "is not a PhysicsConfig"),
+        (dir.join("missing.json").to_string_lossy().into_owned(), "reading physics file"),
+    ] {
+        let out = coach(&["play", "--half-secs", "1", "--physics", &path]);
+        assert!(!out.status.success(), "{path}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(says), "{path}: {err}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
