@@ -7,9 +7,10 @@
 //!   opponent over a still ball, it spins to sweep the ball toward the goal. Other attackers take support positions behind the play instead of piling on, and stay
 //!   out of the opponent's goal area (two attackers there with the ball is an attack fault).
 //! - **Defender**: holds the point where the line from its own goal's centre to the ball crosses
-//!   its defence line, clears the ball away from the goal when it comes close, and never enters
-//!   its own goal area (a second robot there with the ball is a penalty). Several defenders
-//!   spread along the line.
+//!   its defence line, clears the ball away from the goal when it comes close (a ball on a wall
+//!   along the wall, from behind it, or swept off with a spin once it is pinned there), and
+//!   keeps out of its own goal area and off its edge (a second robot there with the ball is a
+//!   penalty). Several defenders spread along the line.
 //! - **Goalkeeper**: the same on a line just in front of the goal, clamped to the goal mouth,
 //!   moving to where the ball will cross when it comes at the goal, and pushing a slow ball out
 //!   of the area before the referee calls it.
@@ -156,6 +157,20 @@ pub fn keep_out_of_area(p: Vec2, goal: Goal) -> Vec2 {
     if x > edge && libm::fabsf(p.y) < GOAL_AREA_WIDTH / 2.0 + margin { Vec2::new(goal.sign() * edge, p.y) } else { p }
 }
 
+/// How close (m) to its own goal area a robot other than the goalkeeper may come: nearer, it
+/// steps back out.
+const AREA_GUARD: f32 = 0.03;
+
+/// Whether `p` (team frame) is in the own goal area or within [`AREA_GUARD`] of it.
+fn near_own_area(p: Vec2) -> bool {
+    p.x < -(HALF_LENGTH - GOAL_AREA_DEPTH) + AREA_GUARD && libm::fabsf(p.y) < GOAL_AREA_WIDTH / 2.0 + AREA_GUARD
+}
+
+/// The way to run a ball on a wall along it and off it, away from the own end.
+fn along_wall(ball: Vec2) -> Vec2 {
+    Vec2::new(1.0, -0.3 * ball.y.signum()).normalize()
+}
+
 fn normalized_or(v: Vec2, fallback: Vec2) -> Vec2 {
     let n = v.norm();
     if n > 1e-6 { v / n } else { fallback }
@@ -188,7 +203,7 @@ impl TeamSkills {
         if libm::fabsf(ball.y) > HALF_WIDTH - self.params.wall_margin && ball.x < HALF_LENGTH - 0.25 {
             // On a side wall there is no room behind the ball toward the goal: run it along the
             // wall and off it, instead of pinning it there.
-            return Vec2::new(1.0, -0.3 * ball.y.signum()).normalize();
+            return along_wall(ball);
         }
         let goal = Goal::Opponent.center();
         let keeper = world
@@ -204,6 +219,12 @@ impl TeamSkills {
             None => ball.y.clamp(-self.params.shot_y, self.params.shot_y),
         };
         normalized_or(Vec2::new(HALF_LENGTH, y) - ball, Vec2::new(1.0, 0.0))
+    }
+
+    /// Whether a ball at `ball` is on a wall: closer to one than a robot is wide.
+    fn on_wall(&self, ball: Vec2) -> bool {
+        libm::fabsf(ball.y) > HALF_WIDTH - self.params.wall_margin
+            || libm::fabsf(ball.x) > HALF_LENGTH - self.params.wall_margin
     }
 
     /// [`aim_in`](Self::aim_in) with nobody in front of the goal.
@@ -226,8 +247,7 @@ impl TeamSkills {
         let aim = self.aim_in(world, ball);
         let to_ball = world.ball.pos - robot.pos;
         let distance = to_ball.norm();
-        let on_wall = libm::fabsf(world.ball.pos.y) > HALF_WIDTH - p.wall_margin
-            || libm::fabsf(world.ball.pos.x) > HALF_LENGTH - p.wall_margin;
+        let on_wall = self.on_wall(world.ball.pos);
         let alignment = normalized_or(ball - robot.pos, aim).dot(&aim);
         let aligned = alignment > p.push_alignment;
         let contested = world.theirs.iter().flatten().any(|r| (r.pos - world.ball.pos).norm() < 0.09);
@@ -297,8 +317,24 @@ impl TeamSkills {
         // A ball in the own area is the goalkeeper's: going in after it crowds the area.
         let ball_in_area = field::in_goal_area(ball, Goal::Own);
         if to_ball.norm() < p.clear_distance && goal_side && !ball_in_area {
-            let target = keep_out_of_area(clamp_to_field(ball + from_goal * p.push_through), Goal::Own);
-            return Action::Drive { target: Target::point(target), avoid_ball: false };
+            // Pushed away from the goal, a ball on a wall or in a corner is pinned there: clear it
+            // along the wall instead, and sweep it off with a spin once it sticks.
+            if !self.on_wall(ball) {
+                let target = keep_out_of_area(clamp_to_field(ball + from_goal * p.push_through), Goal::Own);
+                return Action::Drive { target: Target::point(target), avoid_ball: false };
+            }
+            let clear = along_wall(ball);
+            let aligned = normalized_or(to_ball, clear).dot(&clear) > p.push_alignment;
+            if aligned {
+                let target = keep_out_of_area(clamp_to_field(ball + clear * p.push_through), Goal::Own);
+                return Action::Drive { target: Target::point(target), avoid_ball: false };
+            }
+            if to_ball.norm() < field::ROBOT_SIZE {
+                let sign = if cross(to_ball, clear) >= 0.0 { 1.0 } else { -1.0 };
+                return Action::Spin(sign * self.motion.max_turn_rate);
+            }
+            let behind = keep_out_of_area(clamp_to_field(ball - clear * p.approach_distance), Goal::Own);
+            return Action::Drive { target: Target::point(behind), avoid_ball: true };
         }
         let line_x = p.defender_line_x;
         let spot = if ball.x > line_x + 0.05 {
@@ -437,10 +473,11 @@ impl TeamSkills {
         for (id, (robot, slot)) in world.ours.iter().zip(actions.iter_mut()).enumerate() {
             if let Some(robot) = robot
                 && Some(id) != keeper
-                && field::in_goal_area(robot.pos, Goal::Own)
+                && near_own_area(robot.pos)
             {
-                // Anyone but the goalkeeper leaves the own area at once: with the ball there,
-                // a second robot inside is a penalty.
+                // Anyone but the goalkeeper leaves the own area at once, and steps back from its
+                // edge: with the ball there, a second robot inside on a single frame is a
+                // penalty, and a robot going round others on the edge is soon inside.
                 let exit = keep_out_of_area(Vec2::new(robot.pos.x, robot.pos.y), Goal::Own);
                 *slot = Action::Drive { target: Target::point(exit), avoid_ball: true };
             }
@@ -518,6 +555,51 @@ mod tests {
             let t = target_of(s.defend(&w, w.ours[1].as_ref().unwrap(), 0, 1));
             assert!(!field::in_goal_area(t, Goal::Own), "{t:?}");
         }
+    }
+
+    #[test]
+    fn a_defender_behind_a_ball_on_the_side_wall_runs_it_along_the_wall() {
+        let s = TeamSkills::default();
+        let ball = Vec2::new(-0.3, 0.6);
+        let w = world_with(ball, [None, Some(ball - along_wall(ball) * 0.08), None]);
+        let t = target_of(s.defend(&w, w.ours[1].as_ref().unwrap(), 0, 1));
+        assert!(t.x > ball.x + 0.15 && t.y < ball.y - 0.03, "along the wall and off it, not into it: {t:?}");
+    }
+
+    #[test]
+    fn a_defender_beside_a_ball_pinned_on_the_wall_sweeps_it_off() {
+        let s = TeamSkills::default();
+        let ball = Vec2::new(-0.5, 0.6);
+        let w = world_with(ball, [None, Some(Vec2::new(-0.52, 0.535)), None]);
+        match s.defend(&w, w.ours[1].as_ref().unwrap(), 0, 1) {
+            Action::Spin(rate) => assert!(rate.abs() > 0.0),
+            other => panic!("pushing it from the goal side pins it on the wall: {other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_defender_goes_behind_a_ball_on_the_wall_before_clearing_it() {
+        let s = TeamSkills::default();
+        let ball = Vec2::new(-0.5, 0.6);
+        let w = world_with(ball, [None, Some(Vec2::new(-0.45, 0.5)), None]);
+        match s.defend(&w, w.ours[1].as_ref().unwrap(), 0, 1) {
+            Action::Drive { target, avoid_ball } => {
+                assert!(avoid_ball, "it goes round the ball");
+                assert!(target.pos.x < ball.x, "to the ball's own-goal side along the wall: {:?}", target.pos);
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn no_robot_but_the_goalkeeper_stays_on_the_edge_of_its_area() {
+        let s = TeamSkills::default();
+        let edge = Vec2::new(-(HALF_LENGTH - GOAL_AREA_DEPTH) + 0.02, 0.1);
+        let w = world_with(Vec2::new(-0.2, 0.3), [Some(Vec2::new(-0.7, 0.0)), Some(edge), Some(Vec2::new(0.0, 0.0))]);
+        let actions = s.actions(&w, Formation::BALANCED);
+        let t = target_of(actions[1]);
+        assert_eq!(t, keep_out_of_area(edge, Goal::Own), "it steps straight back out");
+        assert!(!near_own_area(t));
     }
 
     #[test]
