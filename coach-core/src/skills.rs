@@ -13,7 +13,8 @@
 //!   penalty). Several defenders spread along the line.
 //! - **Goalkeeper**: the same on a line just in front of the goal, clamped to the goal mouth,
 //!   moving to where the ball will cross when it comes at the goal, and pushing a slow ball out
-//!   of the area before the referee calls it.
+//!   of the area before the referee calls it, or away from the area's edge, where no defender
+//!   can reach its goal side.
 //!
 //! Everything is in the team frame and stateless: the commands depend on this frame's world and
 //! the formation only. An unseen robot of ours is told to stop.
@@ -161,9 +162,13 @@ pub fn keep_out_of_area(p: Vec2, goal: Goal) -> Vec2 {
 /// steps back out.
 const AREA_GUARD: f32 = 0.03;
 
-/// Whether `p` (team frame) is in the own goal area or within [`AREA_GUARD`] of it.
-fn near_own_area(p: Vec2) -> bool {
-    p.x < -(HALF_LENGTH - GOAL_AREA_DEPTH) + AREA_GUARD && libm::fabsf(p.y) < GOAL_AREA_WIDTH / 2.0 + AREA_GUARD
+/// How far (m) out of its area the goalkeeper goes to clear a slow ball: one just outside, in
+/// front of the goal, is no other robot's (a defender cannot get to its goal side).
+const KEEPER_REACH: f32 = 0.06;
+
+/// Whether `p` (team frame) is in the own goal area or within `margin` of it.
+fn near_own_area(p: Vec2, margin: f32) -> bool {
+    p.x < -(HALF_LENGTH - GOAL_AREA_DEPTH) + margin && libm::fabsf(p.y) < GOAL_AREA_WIDTH / 2.0 + margin
 }
 
 /// The way to run a ball on a wall along it and off it, away from the own end.
@@ -334,6 +339,11 @@ impl TeamSkills {
                 return Action::Spin(sign * self.motion.max_turn_rate);
             }
             let behind = keep_out_of_area(clamp_to_field(ball - clear * p.approach_distance), Goal::Own);
+            if (behind - robot.pos).norm() < 2.0 * self.motion.arrive_radius {
+                // The wall clamps the spot behind the ball beside it: push from there.
+                let target = keep_out_of_area(clamp_to_field(ball + clear * p.push_through), Goal::Own);
+                return Action::Drive { target: Target::point(target), avoid_ball: false };
+            }
             return Action::Drive { target: Target::point(behind), avoid_ball: true };
         }
         let line_x = p.defender_line_x;
@@ -354,7 +364,7 @@ impl TeamSkills {
     /// A goalkeeper's action; `slot` is its place among `count` goalkeepers. The first holds a
     /// line just in front of the goal, moving to where the ball will cross it (its roll slowing
     /// and bouncing off the side walls predicted; a ball an opponent is pushing counts as rolling
-    /// along the push), and clears a slow ball out of the area; any others hold a second line
+    /// along the push), and clears a slow ball out of the area or off its edge; any others hold a second line
     /// outside the area, where they cannot crowd it.
     pub fn keep_goal(&self, world: &World, robot: &Robot, slot: usize, count: usize) -> Action {
         let p = &self.params;
@@ -368,7 +378,7 @@ impl TeamSkills {
         }
         let line_x = p.goalkeeper_line_x;
         let slow = ball.vel.norm() < 0.3;
-        if field::in_goal_area(ball.pos, Goal::Own) && slow && rules::goal_entered(ball.pos).is_none() {
+        if near_own_area(ball.pos, KEEPER_REACH) && slow && rules::goal_entered(ball.pos).is_none() {
             return self.clear_area(ball.pos, robot);
         }
         let vel = match pusher(world) {
@@ -473,7 +483,7 @@ impl TeamSkills {
         for (id, (robot, slot)) in world.ours.iter().zip(actions.iter_mut()).enumerate() {
             if let Some(robot) = robot
                 && Some(id) != keeper
-                && near_own_area(robot.pos)
+                && near_own_area(robot.pos, AREA_GUARD)
             {
                 // Anyone but the goalkeeper leaves the own area at once, and steps back from its
                 // edge: with the ball there, a second robot inside on a single frame is a
@@ -599,7 +609,31 @@ mod tests {
         let actions = s.actions(&w, Formation::BALANCED);
         let t = target_of(actions[1]);
         assert_eq!(t, keep_out_of_area(edge, Goal::Own), "it steps straight back out");
-        assert!(!near_own_area(t));
+        assert!(!near_own_area(t, AREA_GUARD));
+    }
+
+    #[test]
+    fn the_goalkeeper_clears_a_slow_ball_off_the_edge_of_its_area() {
+        let s = TeamSkills::default();
+        let ball = Vec2::new(-(HALF_LENGTH - GOAL_AREA_DEPTH) + 0.01, 0.06);
+        let w = world_with(ball, [Some(Vec2::new(-0.7, -0.02)), Some(Vec2::new(-0.49, 0.03)), None]);
+        let t = target_of(s.keep_goal(&w, w.ours[0].as_ref().unwrap(), 0, 1));
+        assert!((t - ball).norm() < 0.1, "it goes to the ball, not to its line: {t:?}");
+        let far = world_with(Vec2::new(-0.3, 0.06), [Some(Vec2::new(-0.7, -0.02)), None, None]);
+        let t = target_of(s.keep_goal(&far, far.ours[0].as_ref().unwrap(), 0, 1));
+        assert!((t.x - s.params.goalkeeper_line_x).abs() < 1e-6, "a ball farther out is not its: {t:?}");
+    }
+
+    #[test]
+    fn a_defender_whose_spot_behind_a_ball_on_the_wall_is_clamped_pushes_from_there() {
+        let s = TeamSkills::default();
+        let ball = Vec2::new(-0.52, -0.626);
+        let spot = keep_out_of_area(clamp_to_field(ball - along_wall(ball) * s.params.approach_distance), Goal::Own);
+        let w = world_with(ball, [None, Some(spot), None]);
+        match s.defend(&w, w.ours[1].as_ref().unwrap(), 0, 1) {
+            Action::Drive { target, avoid_ball: false } => assert!(target.pos.x > ball.x + 0.15, "{:?}", target.pos),
+            other => panic!("standing on the clamped spot for ever: {other:?}"),
+        }
     }
 
     #[test]
