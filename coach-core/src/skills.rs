@@ -4,8 +4,9 @@
 //! - **Attacker**: the attacker nearest the ball (counting a detour when it stands in front of
 //!   the ball) goes to a point behind the ball on the line from the opponent's goal, then pushes
 //!   through it toward the goal. Close to a wall or corner, or locked head-on against an
-//!   opponent over a still ball, it spins to sweep the ball toward the goal. Other attackers take support positions behind the play instead of piling on, and stay
-//!   out of the opponent's goal area (two attackers there with the ball is an attack fault).
+//!   opponent over a still ball, it spins to sweep the ball toward the goal. Other attackers
+//!   take support positions behind the play instead of piling on, and stay out of the
+//!   opponent's goal area (two attackers there with the ball is an attack fault).
 //! - **Defender**: holds the point where the line from its own goal's centre to the ball crosses
 //!   its defence line, clears the ball away from the goal when it comes close (a ball on a wall
 //!   along the wall, from behind it, or swept off with a spin once it is pinned there), and
@@ -364,8 +365,8 @@ impl TeamSkills {
     /// A goalkeeper's action; `slot` is its place among `count` goalkeepers. The first holds a
     /// line just in front of the goal, moving to where the ball will cross it (its roll slowing
     /// and bouncing off the side walls predicted; a ball an opponent is pushing counts as rolling
-    /// along the push), and clears a slow ball out of the area or off its edge; any others hold a second line
-    /// outside the area, where they cannot crowd it.
+    /// along the push), and clears a slow ball out of the area or off its edge; any others hold
+    /// a second line outside the area, where they cannot crowd it.
     pub fn keep_goal(&self, world: &World, robot: &Robot, slot: usize, count: usize) -> Action {
         let p = &self.params;
         let ball = world.ball;
