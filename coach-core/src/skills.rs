@@ -325,15 +325,12 @@ impl TeamSkills {
         if to_ball.norm() < p.clear_distance && goal_side && !ball_in_area {
             // Pushed away from the goal, a ball on a wall or in a corner is pinned there: clear it
             // along the wall instead, and sweep it off with a spin once it sticks.
-            if !self.on_wall(ball) {
-                let target = keep_out_of_area(clamp_to_field(ball + from_goal * p.push_through), Goal::Own);
-                return Action::Drive { target: Target::point(target), avoid_ball: false };
-            }
-            let clear = along_wall(ball);
-            let aligned = normalized_or(to_ball, clear).dot(&clear) > p.push_alignment;
-            if aligned {
-                let target = keep_out_of_area(clamp_to_field(ball + clear * p.push_through), Goal::Own);
-                return Action::Drive { target: Target::point(target), avoid_ball: false };
+            let on_wall = self.on_wall(ball);
+            let clear = if on_wall { along_wall(ball) } else { from_goal };
+            let target = keep_out_of_area(clamp_to_field(ball + clear * p.push_through), Goal::Own);
+            let push = Action::Drive { target: Target::point(target), avoid_ball: false };
+            if !on_wall || normalized_or(to_ball, clear).dot(&clear) > p.push_alignment {
+                return push;
             }
             if to_ball.norm() < field::ROBOT_SIZE {
                 let sign = if cross(to_ball, clear) >= 0.0 { 1.0 } else { -1.0 };
@@ -342,8 +339,7 @@ impl TeamSkills {
             let behind = keep_out_of_area(clamp_to_field(ball - clear * p.approach_distance), Goal::Own);
             if (behind - robot.pos).norm() < 2.0 * self.motion.arrive_radius {
                 // The wall clamps the spot behind the ball beside it: push from there.
-                let target = keep_out_of_area(clamp_to_field(ball + clear * p.push_through), Goal::Own);
-                return Action::Drive { target: Target::point(target), avoid_ball: false };
+                return push;
             }
             return Action::Drive { target: Target::point(behind), avoid_ball: true };
         }

@@ -2,7 +2,7 @@
 //! robots and ball end up from where FIRASim's went.
 //!
 //! ```text
-//! cargo run --release -p coach-host --example league_replay -- YELLOW.rec BLUE.rec [SECONDS [PHYSICS.json]]
+//! cargo run --release -p coach-host --example league_replay -- YELLOW.rec BLUE.rec [SECONDS [PHYSICS]]
 //! ```
 //!
 //! The two recordings are the two `coach run --record` files of one match played in FIRASim
@@ -12,7 +12,8 @@
 //! still robots and a still ball (the referee held play for seconds before): our simulation is
 //! placed as FIRASim's vision shows it and driven with the recorded commands for `SECONDS`
 //! (default 1.5), a command acting one FIRASim step after the vision that prompted it, on the
-//! physics of `PHYSICS.json` (any of `PhysicsConfig`'s fields; default FIRASim's). FIRASim
+//! physics of the file `PHYSICS` (as `coach play --physics` reads it: JSON, or TOML for `.toml`;
+//! default FIRASim's). FIRASim
 //! advances 16 ms a step and sends one frame a step (a match's recording holds about one frame
 //! per 17 ms of its wall-clock timer), so each recorded frame is stepped as 16 ms; the arrival
 //! times jitter too much to count steps by.
@@ -149,17 +150,14 @@ fn replay(frames: &[Paired], start: usize, seconds: f64, config: &PhysicsConfig)
 fn main() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let (Some(yellow), Some(blue)) = (args.first(), args.get(1)) else {
-        bail!("usage: league_replay YELLOW.rec BLUE.rec [SECONDS [PHYSICS.json]]");
+        bail!("usage: league_replay YELLOW.rec BLUE.rec [SECONDS [PHYSICS]]");
     };
     let seconds: f64 = match args.get(2) {
         Some(s) => s.parse().with_context(|| format!("SECONDS: {s:?} is not a number"))?,
         None => 1.5,
     };
-    let config: PhysicsConfig = match args.get(3) {
-        Some(path) => {
-            let text = std::fs::read_to_string(path).with_context(|| format!("reading {path}"))?;
-            serde_json::from_str(&text).with_context(|| format!("{path}: not a physics configuration"))?
-        }
+    let config = match args.get(3) {
+        Some(path) => coach_host::cli::physics_file(std::path::Path::new(path))?,
         None => PhysicsConfig::default(),
     };
     let frames = pair(&read(yellow)?, &read(blue)?);

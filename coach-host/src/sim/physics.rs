@@ -11,9 +11,10 @@
 //! from rest, the robot pivots on its still wheel at once (FIRASim's `arc_0_60`), and told
 //! (30, 60) it goes straight until the slower wheel reaches its speed, then turns (`turn_30_60`).
 //! The casters cannot roll along the robot's axis, so driving forward or backward drags them with
-//! a constant (Coulomb) force, while they roll freely sideways and when the robot spins. Together these give FIRASim's slow start
-//! (≈ 1.2 m/s²), its hard braking, and a stopped robot that a pusher cannot shove: a robot told to
-//! stand still brakes with both motors and the casters. Contacts are inelastic with friction 0.5.
+//! a constant (Coulomb) force, while they roll freely sideways and when the robot spins.
+//! Together these give FIRASim's slow start (≈ 1.2 m/s²), its hard braking, and a stopped robot
+//! that a pusher cannot shove: a robot told to stand still brakes with both motors and the
+//! casters. Contacts are inelastic with friction 0.5.
 //! The ball also meets the wheels, which stand 5 mm out of each side over the wheel's diameter
 //! (FIRASim's robot is 0.085 m across its wheels); robots and walls meet only the bodies.
 //!
@@ -231,10 +232,10 @@ impl Physics {
             .can_sleep(false)
             .angular_damping(finite_or(config.ball_angular_damping, 0.0).max(0.0));
         // Restitution combines by the minimum: the walls' value with a wall, the robots' 0 with a
-        // robot. Friction is the lower of the ball's and the other body's. The active hook (a no-op: `step` runs
-        // with no hooks) keeps rapier from recycling the ball's contacts between steps, which
-        // freezes their normals and jams a ball rolling between a robot and another body; FIRASim
-        // lets such a ball out.
+        // robot. Friction is the lower of the ball's and the other body's. The active hook (a
+        // no-op: `step` runs with no hooks) keeps rapier from recycling the ball's contacts
+        // between steps, which freezes their normals and jams a ball rolling between a robot and
+        // another body; FIRASim lets such a ball out.
         let ball_collider = ColliderBuilder::ball(BALL_RADIUS)
             .mass(config.ball_mass)
             .restitution(config.ball_wall_restitution.max(0.0))
