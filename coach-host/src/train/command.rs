@@ -129,6 +129,8 @@ fn write_card<C: Serialize>(run: &Run<'_, C>, summary: &TrainSummary, spec: &Mlp
             "decisions_per_sec": summary.decisions_per_sec,
             "gradient_steps_per_sec": summary.gradient_steps_per_sec,
             "log": paths.log.file_name().map(|s| s.to_string_lossy().to_string()),
+            "selected_episode": summary.selected_episode,
+            "trials": summary.trials,
         },
         "evaluation": serde_json::Value::Null,
     });
@@ -163,6 +165,9 @@ fn finish<C: Serialize>(run: &Run<'_, C>, summary: TrainSummary) -> Result<()> {
         summary.wall_seconds,
         if summary.interrupted { " (interrupted: checkpoint saved, resume with --resume)" } else { "" }
     );
+    if let Some(episode) = summary.selected_episode {
+        println!("shipped the network of the best trial, at episode {episode} of {}", summary.episodes);
+    }
     println!("model {}  card {}  log {}", paths.model.display(), paths.card.display(), paths.log.display());
     Ok(())
 }

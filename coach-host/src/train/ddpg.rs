@@ -28,6 +28,7 @@ use super::env::{EnvConfig, VecEnv};
 use super::net::TrainableMlp;
 use super::replay::Replay;
 use super::run::{EpisodeLog, EpisodeLogger, Opponents, RunPaths, paper_opponents};
+use super::selection::{Selection, SelectionConfig};
 use crate::model::spec::{Activation, Mapping};
 
 /// Actor outputs: one per robot.
@@ -73,6 +74,8 @@ pub struct DdpgConfig {
     pub ou_sigma_end: f32,
     /// Episodes between checkpoints.
     pub checkpoint_every: u32,
+    /// Trials that pick the actor shipped (off by default: the last one is).
+    pub selection: SelectionConfig,
 }
 
 impl Default for DdpgConfig {
@@ -96,6 +99,7 @@ impl Default for DdpgConfig {
             ou_sigma: 0.3,
             ou_sigma_end: 0.3,
             checkpoint_every: 50,
+            selection: SelectionConfig::default(),
         }
     }
 }
@@ -155,6 +159,8 @@ struct Checkpoint {
     episode: u32,
     total_steps: u64,
     gradient_steps: u64,
+    #[serde(default)]
+    selection: Selection,
 }
 
 struct Nets {
@@ -206,9 +212,11 @@ pub fn train(
     let mut actor_opt = AdamW::new(nets.actor.vars(), adam(config.actor_learning_rate))?;
     let mut critic_opt = AdamW::new(nets.critic.vars(), adam(config.critic_learning_rate))?;
     let (mut episode, mut total_steps, mut gradient_steps) = (0u32, 0u64, 0u64);
+    let mut selection = Selection::default();
     if let Some(ckpt) = resume {
         let state = load_checkpoint(ckpt, config, &nets)?;
         (episode, total_steps, gradient_steps) = (state.episode, state.total_steps, state.gradient_steps);
+        selection = state.selection;
     }
     let mut replay = Replay::new(config.replay_capacity, OBS_DIM, ACTION_DIM);
     let mut log = EpisodeLogger::open(&paths.log, resume.is_some())?;
@@ -320,12 +328,23 @@ pub fn train(
         let before = episode;
         episode += n as u32;
         bar.set_position(u64::from(episode));
+        if config.selection.due(before, episode) {
+            let spec = nets.actor.to_spec(Mapping::Ddpg)?;
+            let trial = selection.try_network(&config.selection, episode, &spec, &opponents.0, config.env.half_secs)?;
+            bar.suspend(|| eprintln!("{}", trial.describe()));
+        }
         let stopping = stop.load(Ordering::SeqCst);
         let checkpoint_due =
             config.checkpoint_every > 0 && episode / config.checkpoint_every != before / config.checkpoint_every;
         if checkpoint_due || stopping || episode >= config.episodes {
-            let state =
-                Checkpoint { algorithm: "ddpg".into(), config: config.clone(), episode, total_steps, gradient_steps };
+            let state = Checkpoint {
+                algorithm: "ddpg".into(),
+                config: config.clone(),
+                episode,
+                total_steps,
+                gradient_steps,
+                selection: selection.clone(),
+            };
             save_checkpoint(&paths.checkpoint, &nets, &state)?;
         }
         if stopping {
@@ -342,7 +361,9 @@ pub fn train(
         decisions_per_sec: (total_steps - steps_at_start) as f64 / wall.max(1e-9),
         gradient_steps_per_sec: (gradient_steps - grads_at_start) as f64 / wall.max(1e-9),
         interrupted,
-        spec: Some(nets.actor.to_spec(Mapping::Ddpg)?),
+        selected_episode: selection.best.as_ref().map(|b| b.episode),
+        spec: Some(selection.chosen(nets.actor.to_spec(Mapping::Ddpg)?)),
+        trials: selection.trials,
     })
 }
 

@@ -26,6 +26,7 @@ use super::env::{EnvConfig, VecEnv};
 use super::net::TrainableMlp;
 use super::replay::Replay;
 use super::run::{EpisodeLog, EpisodeLogger, Opponents, RunPaths, paper_opponents};
+use super::selection::{Selection, SelectionConfig, Trial};
 use crate::model::spec::{Activation, Mapping, MlpSpec};
 
 /// Everything a DDQN run depends on.
@@ -68,6 +69,8 @@ pub struct DdqnConfig {
     pub huber_delta: f32,
     /// Episodes between checkpoints.
     pub checkpoint_every: u32,
+    /// Trials that pick the network shipped (off by default: the last one is).
+    pub selection: SelectionConfig,
 }
 
 impl Default for DdqnConfig {
@@ -91,6 +94,7 @@ impl Default for DdqnConfig {
             epsilon_decay_steps: 30_000.0,
             huber_delta: 1.0,
             checkpoint_every: 50,
+            selection: SelectionConfig::default(),
         }
     }
 }
@@ -131,6 +135,8 @@ struct Checkpoint {
     episode: u32,
     total_steps: u64,
     gradient_steps: u64,
+    #[serde(default)]
+    selection: Selection,
 }
 
 /// What a finished run reports.
@@ -150,7 +156,11 @@ pub struct TrainSummary {
     pub gradient_steps_per_sec: f64,
     /// Whether the run was stopped early (Ctrl-C) after a checkpoint.
     pub interrupted: bool,
-    /// The learned network.
+    /// The trials played, oldest first (none without selection).
+    pub trials: Vec<Trial>,
+    /// The episode count of the trial whose network is shipped; `None`: the last network is.
+    pub selected_episode: Option<u32>,
+    /// The network shipped.
     #[serde(skip)]
     pub spec: Option<MlpSpec>,
 }
@@ -206,9 +216,11 @@ pub fn train(
         ParamsAdamW { lr: config.learning_rate, weight_decay: 0.0, ..ParamsAdamW::default() },
     )?;
     let (mut episode, mut total_steps, mut gradient_steps) = (0u32, 0u64, 0u64);
+    let mut selection = Selection::default();
     if let Some(ckpt) = resume {
         let state = load_checkpoint(ckpt, config, &online, &target)?;
         (episode, total_steps, gradient_steps) = (state.episode, state.total_steps, state.gradient_steps);
+        selection = state.selection;
     }
     let mut replay = Replay::new(config.replay_capacity, OBS_DIM, 1);
     let mut log = EpisodeLogger::open(&paths.log, resume.is_some())?;
@@ -324,12 +336,23 @@ pub fn train(
         {
             target.copy_from(&online)?;
         }
+        if config.selection.due(before, episode) {
+            let spec = online.to_spec(Mapping::QValues)?;
+            let trial = selection.try_network(&config.selection, episode, &spec, &opponents.0, config.env.half_secs)?;
+            bar.suspend(|| eprintln!("{}", trial.describe()));
+        }
         let stopping = stop.load(Ordering::SeqCst);
         let checkpoint_due =
             config.checkpoint_every > 0 && episode / config.checkpoint_every != before / config.checkpoint_every;
         if checkpoint_due || stopping || episode >= config.episodes {
-            let state =
-                Checkpoint { algorithm: "ddqn".into(), config: config.clone(), episode, total_steps, gradient_steps };
+            let state = Checkpoint {
+                algorithm: "ddqn".into(),
+                config: config.clone(),
+                episode,
+                total_steps,
+                gradient_steps,
+                selection: selection.clone(),
+            };
             save_checkpoint(&paths.checkpoint, &online, &target, &state)?;
         }
         if stopping {
@@ -346,13 +369,16 @@ pub fn train(
         decisions_per_sec: (total_steps - steps_at_start) as f64 / wall.max(1e-9),
         gradient_steps_per_sec: (gradient_steps - grads_at_start) as f64 / wall.max(1e-9),
         interrupted,
-        spec: Some(online.to_spec(Mapping::QValues)?),
+        selected_episode: selection.best.as_ref().map(|b| b.episode),
+        spec: Some(selection.chosen(online.to_spec(Mapping::QValues)?)),
+        trials: selection.trials,
     })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::train::selection::Best;
 
     #[test]
     fn the_online_network_picks_and_the_target_network_values() {
@@ -390,9 +416,14 @@ mod tests {
             episode: 4,
             total_steps: 9,
             gradient_steps: 2,
+            selection: Selection {
+                trials: vec![Trial { episode: 4, goal_difference: vec![("balanced".into(), 0.5)], score: 0.5 }],
+                best: Some(Best { episode: 4, score: 0.5, network: online.to_spec(Mapping::QValues).unwrap() }),
+            },
         };
         save_checkpoint(&path, &online, &target, &state).unwrap();
-        assert_eq!(load_checkpoint(&path, &config, &online, &target).unwrap().episode, 4);
+        let loaded = load_checkpoint(&path, &config, &online, &target).unwrap();
+        assert_eq!((loaded.episode, &loaded.selection), (4, &state.selection), "trials and best network resume");
         let bigger = DdqnConfig { hidden: vec![16], ..config.clone() };
         let err = load_checkpoint(&path, &bigger, &online, &target).unwrap_err().to_string();
         assert!(err.contains("hidden layers"), "{err}");

@@ -1,5 +1,6 @@
 //! Learning the coach: the training environment, one trainer per algorithm (Double DQN, DDPG),
-//! and what they share (networks, replay, logs, checkpoints).
+//! what they share (networks, replay, logs, checkpoints), and the trials that pick the network a run
+//! ships.
 
 #[cfg(feature = "cli")]
 pub mod command;
@@ -16,4 +17,6 @@ pub mod net;
 pub mod replay;
 #[cfg(feature = "cli")]
 pub mod run;
+#[cfg(feature = "cli")]
+pub mod selection;
 pub mod self_play;
