@@ -118,11 +118,17 @@ pub fn training_facts(card: &Value) -> Vec<(&'static str, String)> {
         Some(s) => format!("{s:.0} s ({:.1} min)", s / 60.0),
         None => "—".to_string(),
     };
+    let trials = t["trials"].as_array().map_or(0, Vec::len);
+    let shipped = match t["selected_episode"].as_u64() {
+        Some(e) => format!("the best of {trials} greedy trials, at episode {e}"),
+        None => "the last".to_string(),
+    };
     vec![
         ("algorithm", text(&card["algorithm"])),
         ("network (layer widths)", text(&card["network"]["dims"])),
         ("parameters", text(&card["network"]["parameters"])),
         ("episodes", text(&t["episodes"])),
+        ("network shipped", shipped),
         ("wall time", wall),
         ("decisions", text(&t["decisions"])),
         ("decisions/s", text(&t["decisions_per_sec"])),
@@ -201,5 +207,10 @@ mod tests {
         assert_eq!(get("command"), "`coach train ddpg`");
         assert_eq!(get("git commit (of the checkout the run started in)"), "—");
         assert_eq!(get("uncommitted changes in that checkout"), "—");
+        assert_eq!(get("network shipped"), "the last", "a card without trials");
+        let selected = json!({ "training": { "selected_episode": 200, "trials": [{}, {}, {}] } });
+        let facts = training_facts(&selected);
+        let shipped = &facts.iter().find(|(n, _)| *n == "network shipped").unwrap().1;
+        assert_eq!(shipped, "the best of 3 greedy trials, at episode 200");
     }
 }
