@@ -89,6 +89,9 @@ pub enum TrainError {
     /// The trained network does not export (never the case for a network the trainer built).
     #[error("exporting the network: {0}")]
     Export(crate::model::spec::SpecError),
+    /// The learner's network could not be played in a trial (a weight went non-finite).
+    #[error("trying the learner: {0}")]
+    Trial(crate::model::ModelError),
 }
 
 impl From<candle_core::Error> for TrainError {

@@ -122,7 +122,7 @@ pub fn play_trial(
     half_secs: f32,
 ) -> Result<Trial> {
     let origin = PathBuf::from(format!("the learner at episode {episode}"));
-    let policy = OwnedMlp::from_spec(spec, &origin).map_err(|e| TrainError::Config(format!("{e:#}")))?;
+    let policy = OwnedMlp::from_spec(spec, &origin).map_err(TrainError::Trial)?;
     let learner = TeamSpec::Learned(LearnedSpec { path: origin, policy: Arc::new(policy) });
     let hidden = ProgressBar::hidden();
     let goal_difference: Vec<(String, f64)> = opponents
