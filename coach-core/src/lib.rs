@@ -15,6 +15,7 @@
 //! | output | [`formation`] | roles, formations, the 27 actions |
 //! | decision | [`policy`] | the policy trait, network outputs → formation |
 //! | decision | [`ball_policy`] | the ball-position coach as a policy |
+//! | decision | [`position_policy`] | the position coach: roles from where the robots are |
 //! | inference | [`mlp`] | compiled model blobs, a no-alloc MLP policy |
 //! | rules | [`rules`] | goals, penalties, attack faults |
 //! | learning | [`reward`] | ball potential and event rewards |
@@ -41,6 +42,7 @@ pub mod motion;
 pub mod observation;
 pub mod placement;
 pub mod policy;
+pub mod position_policy;
 pub mod predict;
 pub mod reward;
 pub mod robot;

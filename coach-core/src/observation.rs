@@ -37,7 +37,7 @@
 //! ```
 
 use crate::field::{GOAL_DEPTH, HALF_LENGTH, HALF_WIDTH, Vec2};
-use crate::formation::Formation;
+use crate::formation::{Formation, Role};
 use crate::stack::FrameStack;
 use crate::world::{ROBOTS_PER_TEAM, Robot, World};
 
@@ -187,6 +187,25 @@ pub fn newest_ball_position(obs: &Observation) -> Vec2 {
     }
 }
 
+/// Our robots' positions in the newest frame of `obs` (metres, team frame), `None` for a robot
+/// vision did not show.
+pub fn newest_own_positions(obs: &Observation) -> [Option<Vec2>; ROBOTS_PER_TEAM] {
+    let newest = (STACK_FRAMES - 1) * FRAME_DIM;
+    core::array::from_fn(|i| {
+        let at = newest + 4 + 7 * i;
+        match (obs.get(at..at + 2), obs.get(at + 6)) {
+            (Some([x, y]), Some(seen)) if *seen > 0.5 => Some(Vec2::new(x * X_SCALE, y * Y_SCALE)),
+            _ => None,
+        }
+    })
+}
+
+/// The formation in force at the newest frame of `obs`, as its role features record it.
+pub fn newest_formation(obs: &Observation) -> Formation {
+    let roles = (STACK_FRAMES - 1) * FRAME_DIM + FRAME_DIM - ROBOTS_PER_TEAM;
+    Formation(core::array::from_fn(|i| Role::from_ddpg(obs.get(roles + i).copied().unwrap_or(0.0))))
+}
+
 /// The policy input built from the frames held in `stack`, or `None` if it is empty.
 pub fn stacked(stack: &ObservationStack) -> Option<Observation> {
     let frames = stack.sample::<STACK_FRAMES>(STACK_INTERVAL)?;
@@ -221,6 +240,20 @@ mod tests {
         }
         let p = newest_ball_position(&stacked(&stack).unwrap());
         assert!((p.x - 0.4).abs() < 1e-6 && (p.y + 0.2).abs() < 1e-6, "{p:?}");
+    }
+
+    #[test]
+    fn our_positions_and_roles_read_back_from_the_newest_frame() {
+        let mut stack = ObservationStack::new([0.0; FRAME_DIM]);
+        let info = MatchInfo::KICK_OFF;
+        stack.push(frame_features(&World::default(), &info, Formation::HEAVILY_OFFENSIVE));
+        stack.push(frame_features(&world(), &info, Formation::OFFENSIVE));
+        let obs = stacked(&stack).unwrap();
+        let [first, second, third] = newest_own_positions(&obs);
+        let first = first.expect("robot 0 is seen");
+        assert!((first.x + 0.6).abs() < 1e-6 && first.y.abs() < 1e-6, "{first:?}");
+        assert_eq!((second, third), (None, None), "unseen robots have no position");
+        assert_eq!(newest_formation(&obs), Formation::OFFENSIVE);
     }
 
     #[test]

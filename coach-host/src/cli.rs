@@ -70,8 +70,8 @@ struct ReplayCli {
 
 #[derive(Debug, clap::Args)]
 struct PlayArgs {
-    /// The yellow team: balanced, offensive, heavily-offensive, ball-coach, formation:XYZ or
-    /// onnx:PATH [default: the shipped DDPG model, onnx:models/ddpg.onnx; ball-coach without it].
+    /// The yellow team: balanced, offensive, heavily-offensive, ball-coach, position-coach,
+    /// formation:XYZ or onnx:PATH [default: the shipped DDPG model, onnx:models/ddpg.onnx; ball-coach without it].
     #[arg(long)]
     yellow: Option<TeamSpec>,
     /// The blue team (same choices) [default: ball-coach; balanced without the shipped model].

@@ -10,8 +10,9 @@
 //!
 //! A [`TeamSpec`] names a policy on the command line: `balanced` (GDA), `offensive` (GAA),
 //! `heavily-offensive` (AAA), `formation:XYZ` with letters A, D, G, `ball-coach` (coach-core's
-//! [`BallPolicy`], the formation from where the ball is, as a LARC team's coach does), or
-//! `onnx:PATH`, a learned policy (loaded and checked when the name is parsed, so a bad file is
+//! [`BallPolicy`], the formation from where the ball is, as a LARC team's coach does),
+//! `position-coach` (coach-core's [`PositionPolicy`], the roles from where the robots are: keeper
+//! nearest the goal, attacker nearest the ball), or `onnx:PATH`, a learned policy (loaded and checked when the name is parsed, so a bad file is
 //! refused before any match starts).
 //!
 //! ```
@@ -35,6 +36,7 @@ use coach_core::coach::{Coach, CoachConfig, CoachStats, TickOutput};
 use coach_core::formation::Formation;
 use coach_core::observation::{MatchInfo, Observation};
 use coach_core::policy::{Decision, FixedPolicy, Policy, PolicyError};
+use coach_core::position_policy::PositionPolicy;
 use coach_core::robot::WheelSpeeds;
 use coach_core::skills::TeamSkills;
 use coach_core::world::{ROBOTS_PER_TEAM, World, WorldError};
@@ -82,6 +84,8 @@ pub enum TeamPolicy {
     Fixed(FixedPolicy),
     /// The formation from where the ball is.
     Ball(BallPolicy),
+    /// The roles from where the robots are.
+    Position(PositionPolicy),
     /// A learned model, checked when it was loaded.
     Learned(OwnedMlp),
     /// The formation a training environment chooses.
@@ -93,6 +97,7 @@ impl Policy for TeamPolicy {
         match self {
             TeamPolicy::Fixed(p) => p.decide(obs),
             TeamPolicy::Ball(p) => p.decide(obs),
+            TeamPolicy::Position(p) => p.decide(obs),
             TeamPolicy::Learned(p) => p.decide(obs),
             TeamPolicy::Imposed(p) => p.decide(obs),
         }
@@ -102,6 +107,7 @@ impl Policy for TeamPolicy {
         match self {
             TeamPolicy::Fixed(p) => p.reset(),
             TeamPolicy::Ball(p) => p.reset(),
+            TeamPolicy::Position(p) => p.reset(),
             TeamPolicy::Learned(p) => p.reset(),
             TeamPolicy::Imposed(p) => p.reset(),
         }
@@ -205,6 +211,8 @@ pub enum TeamSpec {
     Fixed(Formation),
     /// The ball-position coach.
     BallCoach,
+    /// The position coach (roles by where the robots are).
+    PositionCoach,
     /// A learned policy.
     Learned(LearnedSpec),
 }
@@ -214,7 +222,7 @@ pub enum TeamSpec {
 pub enum TeamSpecError {
     /// Not one of the known names.
     #[error(
-        "unknown team '{0}': use balanced, offensive, heavily-offensive, ball-coach, formation:XYZ (X, Y, Z in A, D, G) or onnx:PATH"
+        "unknown team '{0}': use balanced, offensive, heavily-offensive, ball-coach, position-coach, formation:XYZ (X, Y, Z in A, D, G) or onnx:PATH"
     )]
     Unknown(String),
     /// `onnx:` followed by a model that could not be loaded.
@@ -244,6 +252,7 @@ impl FromStr for TeamSpec {
             "offensive" => Ok(TeamSpec::Fixed(Formation::OFFENSIVE)),
             "heavily-offensive" => Ok(TeamSpec::Fixed(Formation::HEAVILY_OFFENSIVE)),
             "ball-coach" => Ok(TeamSpec::BallCoach),
+            "position-coach" => Ok(TeamSpec::PositionCoach),
             _ if s.starts_with("onnx:") => {
                 let path = PathBuf::from(&s["onnx:".len()..]);
                 let policy = crate::learned::OwnedMlp::load(&path)
@@ -269,6 +278,7 @@ impl fmt::Display for TeamSpec {
             TeamSpec::Fixed(x) if *x == Formation::HEAVILY_OFFENSIVE => write!(f, "heavily-offensive"),
             TeamSpec::Fixed(x) => write!(f, "formation:{x}"),
             TeamSpec::BallCoach => write!(f, "ball-coach"),
+            TeamSpec::PositionCoach => write!(f, "position-coach"),
             TeamSpec::Learned(l) => write!(f, "onnx:{}", l.path.display()),
         }
     }
@@ -281,6 +291,7 @@ impl TeamSpec {
         let (policy, initial_formation) = match self {
             TeamSpec::Fixed(f) => (TeamPolicy::Fixed(FixedPolicy(*f)), *f),
             TeamSpec::BallCoach => (TeamPolicy::Ball(BallPolicy::new()), Formation::BALANCED),
+            TeamSpec::PositionCoach => (TeamPolicy::Position(PositionPolicy::new()), Formation::BALANCED),
             TeamSpec::Learned(l) => (TeamPolicy::Learned((*l.policy).clone()), Formation::BALANCED),
         };
         Team::with_config(self.to_string(), policy, CoachConfig { initial_formation, ..CoachConfig::default() })
@@ -295,7 +306,7 @@ mod tests {
 
     #[test]
     fn specs_parse_and_print_back() {
-        for s in ["balanced", "offensive", "heavily-offensive", "ball-coach", "formation:DDA"] {
+        for s in ["balanced", "offensive", "heavily-offensive", "ball-coach", "position-coach", "formation:DDA"] {
             assert_eq!(s.parse::<TeamSpec>().unwrap().to_string(), s);
         }
         assert_eq!("formation:GDA".parse::<TeamSpec>().unwrap().to_string(), "balanced");
@@ -319,6 +330,24 @@ mod tests {
             assert_eq!(tick(t, -0.5), Formation::OFFENSIVE, "held until the next decision");
         }
         assert_eq!(tick(60, -0.5), BallPolicy::DEFENSIVE);
+    }
+
+    #[test]
+    fn the_position_coach_gives_the_roles_by_where_the_robots_are() {
+        use coach_core::formation::Role::{Attacker as A, Defender as D, Goalkeeper as G};
+        use coach_core::world::Robot;
+        let mut team = TeamSpec::PositionCoach.build();
+        let world = World {
+            ball: Ball { pos: Vec2::new(0.1, 0.2), vel: Vec2::zeros() },
+            ours: [
+                Some(Robot::at(Vec2::new(-0.3, 0.0), 0.0)),
+                Some(Robot::at(Vec2::new(0.2, 0.2), 0.0)),
+                Some(Robot::at(Vec2::new(-0.7, 0.0), 0.0)),
+            ],
+            theirs: [None; 3],
+        };
+        let out = team.tick(0, Ok(&world), &MatchInfo::KICK_OFF);
+        assert_eq!(out.formation, Formation([D, A, G]));
     }
 
     #[test]
