@@ -206,6 +206,7 @@ pub fn train(
     bar: &ProgressBar,
 ) -> Result<TrainSummary> {
     require(config.envs >= 1 && config.batch_size >= 1, "envs and batch size must be at least 1")?;
+    config.env.check_deployable()?;
     let opponents = Opponents::parse(&config.opponents)?;
     let mut init_rng = Pcg64Mcg::seed_from_u64(config.seed);
     let online = q_network(config, &mut init_rng)?;

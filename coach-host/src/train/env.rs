@@ -79,6 +79,22 @@ impl EpisodeLength {
 }
 
 impl EnvConfig {
+    /// Refuses what a trained model could not be deployed with. Every team, `coach run`
+    /// included, plays coach-core's coach loop at its default decision interval
+    /// ([`DECISION_INTERVAL`](coach_core::coach::DECISION_INTERVAL) frames), and a model does
+    /// not carry another: one trained at a different interval would be played at one it never
+    /// saw.
+    pub fn check_deployable(&self) -> Result<(), crate::train::error::TrainError> {
+        let deployed = coach_core::coach::DECISION_INTERVAL;
+        crate::train::error::require(
+            self.decision_frames as usize == deployed,
+            &format!(
+                "env.decision_frames is {}, but play, eval, the trials and `coach run` decide every {deployed} frames: train at {deployed}",
+                self.decision_frames
+            ),
+        )
+    }
+
     /// The match an episode of seed `seed` plays, and the coach-loop settings of a learner in it.
     pub fn match_and_coach(&self, seed: u64) -> (MatchConfig, CoachConfig) {
         let match_config = MatchConfig {
@@ -320,6 +336,13 @@ mod tests {
 
     fn short() -> EnvConfig {
         EnvConfig { half_secs: 20.0, episode: EpisodeLength::Half, ..EnvConfig::default() }
+    }
+
+    #[test]
+    fn only_the_deployed_decision_interval_can_be_trained() {
+        assert!(EnvConfig::default().check_deployable().is_ok());
+        let err = EnvConfig { decision_frames: 30, ..EnvConfig::default() }.check_deployable().unwrap_err();
+        assert!(err.to_string().contains("decide every 60 frames"), "{err}");
     }
 
     #[test]
