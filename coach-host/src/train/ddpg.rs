@@ -201,7 +201,7 @@ pub fn train(
     bar: &ProgressBar,
 ) -> Result<TrainSummary> {
     require(config.envs >= 1 && config.batch_size >= 1, "envs and batch size must be at least 1")?;
-    config.env.check_deployable()?;
+    config.env.check_deployable().map_err(TrainError::Config)?;
     let opponents = Opponents::parse(&config.opponents)?;
     let mut init_rng = Pcg64Mcg::seed_from_u64(config.seed);
     let (actor, critic) = networks(config, &mut init_rng)?;

@@ -22,12 +22,13 @@ use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 
+use super::action_values::ActionValues;
 use super::env::{EnvConfig, VecEnv};
 use super::net::TrainableMlp;
 use super::replay::Replay;
 use super::run::{EpisodeLog, EpisodeLogger, Opponents, RunPaths, paper_opponents};
 use super::selection::{Selection, SelectionConfig, Trial};
-use crate::model::spec::{Activation, Mapping, MlpSpec};
+use crate::model::spec::{Activation, MlpSpec};
 
 /// Everything a DDQN run depends on.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -71,6 +72,10 @@ pub struct DdqnConfig {
     pub checkpoint_every: u32,
     /// Trials that pick the network shipped (off by default: the last one is).
     pub selection: SelectionConfig,
+    /// What the last layer gives: `joint`, a value per formation (the paper's), or `per_robot`,
+    /// a value per robot and role summed into the formation's (see [`ActionValues`]). Either
+    /// ships as 27 Q-values.
+    pub action_values: ActionValues,
 }
 
 impl Default for DdqnConfig {
@@ -95,6 +100,7 @@ impl Default for DdqnConfig {
             huber_delta: 1.0,
             checkpoint_every: 50,
             selection: SelectionConfig::default(),
+            action_values: ActionValues::Joint,
         }
     }
 }
@@ -168,7 +174,7 @@ pub struct TrainSummary {
 fn q_network(config: &DdqnConfig, rng: &mut Pcg64Mcg) -> Result<TrainableMlp> {
     let mut dims = vec![OBS_DIM];
     dims.extend(&config.hidden);
-    dims.push(FORMATION_COUNT);
+    dims.push(config.action_values.outputs());
     let mut activations = vec![Activation::Relu; config.hidden.len()];
     activations.push(Activation::Identity);
     TrainableMlp::new(&dims, &activations, rng)
@@ -190,6 +196,10 @@ fn load_checkpoint(
     if state.config.hidden != config.hidden {
         return Err(TrainError::HiddenLayers { found: state.config.hidden, expected: config.hidden.clone() });
     }
+    require(
+        state.config.action_values == config.action_values,
+        "the checkpoint's action_values differ from the config's",
+    )?;
     let tensors = super::run::read_checkpoint_tensors(path)?;
     online.load(&tensors, "online")?;
     target.load(&tensors, "target")?;
@@ -206,7 +216,7 @@ pub fn train(
     bar: &ProgressBar,
 ) -> Result<TrainSummary> {
     require(config.envs >= 1 && config.batch_size >= 1, "envs and batch size must be at least 1")?;
-    config.env.check_deployable()?;
+    config.env.check_deployable().map_err(TrainError::Config)?;
     let opponents = Opponents::parse(&config.opponents)?;
     let mut init_rng = Pcg64Mcg::seed_from_u64(config.seed);
     let online = q_network(config, &mut init_rng)?;
@@ -248,7 +258,7 @@ pub fn train(
                 let a = if rng.random::<f32>() < eps {
                     rng.random_range(0..FORMATION_COUNT as u8)
                 } else {
-                    let q = online.forward_one(o)?;
+                    let q = config.action_values.forward_one(&online, o)?;
                     q.iter().enumerate().fold((0, f32::NEG_INFINITY), |b, (i, v)| if *v > b.1 { (i, *v) } else { b }).0
                         as u8
                 };
@@ -278,12 +288,12 @@ pub fn train(
         if replay.len() >= config.learning_starts {
             for _ in 0..config.gradient_steps_per_episode as usize * n {
                 let batch = replay.sample(config.batch_size, &mut rng)?;
-                let q = online.forward(&batch.obs)?;
+                let q = config.action_values.forward(&online, &batch.obs)?;
                 let taken = batch.actions.to_dtype(DType::U32)?;
                 let q_taken = q.gather(&taken, 1)?.squeeze(1)?;
                 let y = double_dqn_targets(
-                    &online.forward(&batch.next_obs)?.detach(),
-                    &target.forward(&batch.next_obs)?.detach(),
+                    &config.action_values.forward(&online, &batch.next_obs)?.detach(),
+                    &config.action_values.forward(&target, &batch.next_obs)?.detach(),
                     &batch.rewards,
                     &batch.dones,
                     config.gamma,
@@ -338,7 +348,7 @@ pub fn train(
             target.copy_from(&online)?;
         }
         if config.selection.due(before, episode) {
-            let spec = online.to_spec(Mapping::QValues)?;
+            let spec = config.action_values.export(&online)?;
             let trial = selection.try_network(&config.selection, episode, &spec, &opponents.0, config.env.half_secs)?;
             bar.suspend(|| eprintln!("{}", trial.describe()));
         }
@@ -371,7 +381,7 @@ pub fn train(
         gradient_steps_per_sec: (gradient_steps - grads_at_start) as f64 / wall.max(1e-9),
         interrupted,
         selected_episode: selection.best.as_ref().map(|b| b.episode),
-        spec: Some(selection.chosen(online.to_spec(Mapping::QValues)?)),
+        spec: Some(selection.chosen(config.action_values.export(&online)?)),
         trials: selection.trials,
     })
 }

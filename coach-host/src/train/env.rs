@@ -84,15 +84,16 @@ impl EnvConfig {
     /// ([`DECISION_INTERVAL`](coach_core::coach::DECISION_INTERVAL) frames), and a model does
     /// not carry another: one trained at a different interval would be played at one it never
     /// saw.
-    pub fn check_deployable(&self) -> Result<(), crate::train::error::TrainError> {
+    pub fn check_deployable(&self) -> Result<(), String> {
         let deployed = coach_core::coach::DECISION_INTERVAL;
-        crate::train::error::require(
-            self.decision_frames as usize == deployed,
-            &format!(
+        if self.decision_frames as usize == deployed {
+            Ok(())
+        } else {
+            Err(format!(
                 "env.decision_frames is {}, but play, eval, the trials and `coach run` decide every {deployed} frames: train at {deployed}",
                 self.decision_frames
-            ),
-        )
+            ))
+        }
     }
 
     /// The match an episode of seed `seed` plays, and the coach-loop settings of a learner in it.
@@ -342,7 +343,7 @@ mod tests {
     fn only_the_deployed_decision_interval_can_be_trained() {
         assert!(EnvConfig::default().check_deployable().is_ok());
         let err = EnvConfig { decision_frames: 30, ..EnvConfig::default() }.check_deployable().unwrap_err();
-        assert!(err.to_string().contains("decide every 60 frames"), "{err}");
+        assert!(err.contains("decide every 60 frames"), "{err}");
     }
 
     #[test]

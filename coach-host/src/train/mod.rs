@@ -3,6 +3,8 @@
 //! ships.
 
 #[cfg(feature = "cli")]
+pub mod action_values;
+#[cfg(feature = "cli")]
 pub mod command;
 #[cfg(feature = "cli")]
 pub mod ddpg;
