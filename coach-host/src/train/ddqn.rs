@@ -389,6 +389,7 @@ pub fn train(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::spec::Mapping;
     use crate::train::selection::Best;
 
     #[test]
