@@ -123,7 +123,7 @@ pub fn training_facts(card: &Value) -> Vec<(&'static str, String)> {
         Some(e) => format!("the best of {trials} greedy trials, at episode {e}"),
         None => "the last".to_string(),
     };
-    vec![
+    let mut facts = vec![
         ("algorithm", text(&card["algorithm"])),
         ("network (layer widths)", text(&card["network"]["dims"])),
         ("parameters", text(&card["network"]["parameters"])),
@@ -141,7 +141,16 @@ pub fn training_facts(card: &Value) -> Vec<(&'static str, String)> {
         ("uncommitted changes in that checkout", text(&t["git_dirty"])),
         ("log", text(&t["log"])),
         ("command", format!("`{}`", text(&t["command"]))),
-    ]
+    ];
+    if card["algorithm"] == "ddqn" {
+        // Cards from before `action_values` existed are joint networks.
+        let values = match t["config"]["action_values"].as_str() {
+            Some("per_robot") => "a value per robot and role, summed into each formation's (shipped as 27)",
+            _ => "one per formation (the paper's)",
+        };
+        facts.insert(2, ("Q-values", values.to_string()));
+    }
+    facts
 }
 
 #[cfg(test)]
@@ -212,5 +221,10 @@ mod tests {
         let facts = training_facts(&selected);
         let shipped = &facts.iter().find(|(n, _)| *n == "network shipped").unwrap().1;
         assert_eq!(shipped, "the best of 3 greedy trials, at episode 200");
+        assert!(!facts.iter().any(|(n, _)| *n == "Q-values"), "only a DDQN card says how its Q-values are made");
+        let per_robot = json!({ "algorithm": "ddqn", "training": { "config": { "action_values": "per_robot" } } });
+        let q = |card: &Value| training_facts(card).iter().find(|(n, _)| *n == "Q-values").unwrap().1.clone();
+        assert!(q(&per_robot).starts_with("a value per robot and role"));
+        assert_eq!(q(&json!({ "algorithm": "ddqn" })), "one per formation (the paper's)");
     }
 }
