@@ -57,8 +57,9 @@ impl PositionPolicy {
     /// `in_force` the formation in force.
     pub fn choose(&self, ball: Vec2, ours: [Option<Vec2>; ROBOTS_PER_TEAM], in_force: Formation) -> Formation {
         let goal = Goal::Own.center();
-        let to_goal = |id: usize| ours.get(id).copied().flatten().map(|p| (p - goal).norm());
-        let to_ball = |id: usize| ours.get(id).copied().flatten().map(|p| (p - ball).norm());
+        let seen = |id: usize| ours.get(id).copied().flatten();
+        let to_goal = |id: usize| seen(id).map(|p| (p - goal).norm());
+        let to_ball = |id: usize| seen(id).map(|p| (p - ball).norm());
         let nearest = |distance: &dyn Fn(usize) -> Option<f32>, except: Option<usize>| {
             (0..ROBOTS_PER_TEAM)
                 .filter(|id| Some(*id) != except)
@@ -82,7 +83,7 @@ impl PositionPolicy {
                 Role::Goalkeeper
             } else if Some(id) == attacker {
                 Role::Attacker
-            } else if ours.get(id).copied().flatten().is_some() {
+            } else if seen(id).is_some() {
                 third
             } else {
                 Role::Defender

@@ -34,13 +34,20 @@ pub enum ActionValues {
     PerRobot,
 }
 
-/// The 9 × 27 map from per-robot role values to formation values: column `f` has a 1 in row
-/// `3·i + role` for each robot `i` of formation `f`.
+/// The per-robot outputs a formation's value sums: robot `i`'s role value is output
+/// `3·i + role`.
+fn role_outputs(formation: Formation) -> [usize; ROBOTS_PER_TEAM] {
+    let roles = formation.roles();
+    core::array::from_fn(|robot| robot * ROLES + usize::from(roles[robot].digit()))
+}
+
+/// The 9 × 27 map from per-robot role values to formation values: column `f` has a 1 in each
+/// row formation `f` sums.
 fn role_sums() -> Vec<f32> {
     let mut m = vec![0.0f32; PER_ROBOT_OUTPUTS * FORMATION_COUNT];
     for (f, formation) in Formation::all().enumerate() {
-        for (robot, role) in formation.roles().iter().enumerate() {
-            m[(robot * ROLES + usize::from(role.digit())) * FORMATION_COUNT + f] = 1.0;
+        for k in role_outputs(formation) {
+            m[k * FORMATION_COUNT + f] = 1.0;
         }
     }
     m
@@ -79,18 +86,14 @@ impl ActionValues {
         if self == ActionValues::PerRobot
             && let Some(last) = spec.layers.last_mut()
         {
-            let m = role_sums();
             let hidden = last.in_dim;
             let mut weights = vec![0.0f32; FORMATION_COUNT * hidden];
             let mut bias = vec![0.0f32; FORMATION_COUNT];
-            for f in 0..FORMATION_COUNT {
-                for k in 0..PER_ROBOT_OUTPUTS {
-                    if m[k * FORMATION_COUNT + f] != 0.0 {
-                        bias[f] += last.bias[k];
-                        for j in 0..hidden {
-                            weights[f * hidden + j] += last.weights[k * hidden + j];
-                        }
-                    }
+            for (f, formation) in Formation::all().enumerate() {
+                for k in role_outputs(formation) {
+                    bias[f] += last.bias[k];
+                    let row = &last.weights[k * hidden..(k + 1) * hidden];
+                    weights[f * hidden..(f + 1) * hidden].iter_mut().zip(row).for_each(|(w, r)| *w += r);
                 }
             }
             (last.out_dim, last.weights, last.bias) = (FORMATION_COUNT, weights, bias);

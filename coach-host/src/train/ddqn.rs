@@ -1,9 +1,10 @@
 //! Double DQN, in one file (after CleanRL's `dqn.py`).
 //!
 //! The coach's 27 formations are the actions; the Q-network maps the stacked observation to 27
-//! action values (or, with `action_values = per_robot`, to each robot's three role values, summed
-//! into the 27: [`ActionValues`]). The online network picks the next action and the target network values it
-//! (van Hasselt et al.: `y = r + γ · Q_target(s', argmax_a Q_online(s', a))`), the loss is Huber,
+//! action values (or, with `action_values = per_robot`, to each robot's three role values,
+//! summed into the 27: [`ActionValues`]). The online network picks the next action and the
+//! target network values it (van Hasselt et al.:
+//! `y = r + γ · Q_target(s', argmax_a Q_online(s', a))`), the loss is Huber,
 //! the optimiser Adam, exploration ε-greedy with ε = end + (start − end)·e^(−steps/decay), as the
 //! Coach-RL code schedules it. Every default is the paper's code's value unless its doc says
 //! otherwise. Each episode is logged (return, goals, penalties, loss, ε, formation counts).
