@@ -17,6 +17,7 @@
 
 pub mod bench;
 pub mod config;
+pub mod frame_sink;
 pub mod match_clock;
 pub mod radio_output;
 pub mod record;

@@ -37,8 +37,9 @@ use std::sync::{Arc, Mutex, PoisonError};
 use coach_core::world::{RawFrame, TeamColor};
 use tracing::warn;
 
+use super::frame_sink::{CallApplied, FrameSink, LoopFrame, SideChanged, StopCause, StopSent};
 use super::radio_output::{SentFrame, SentLog};
-use super::runner::{CallApplied, FrameSink, LoopFrame, PlayState, SideChanged, StopCause, StopSent};
+use super::runner::PlayState;
 use crate::net::referee::{CallKind, RestartKind};
 use crate::recording::{
     Clock, FrameRecord, Header, ModelFingerprint, RecordingError, RecordingWriter, RefereeEventRecord, TeamHeader,

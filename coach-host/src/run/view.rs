@@ -24,7 +24,7 @@ use coach_core::formation::Formation;
 use coach_core::world::{RawFrame, TeamColor};
 use crossbeam_channel::{Receiver, Sender, TrySendError};
 
-use super::runner::{CallApplied, FrameSink, LoopFrame};
+use super::frame_sink::{CallApplied, FrameSink, LoopFrame};
 use crate::net::referee::{CallKind, RestartKind};
 use crate::view::ViewError;
 use crate::view::live::LiveTimeline;

@@ -13,7 +13,8 @@
 //!   every [`STOP_REPEAT`]) and one log line; commands resume with the next valid frame. Before
 //!   the first valid frame the robots are sent the same stops, but no loss is counted or logged;
 //! - HALT and STOP stop the robots, a restart stops them and sends the team's placement
-//!   (coach-core's [`placement::place`], made absolute), GAME_ON resumes;
+//!   (coach-core's [`placement::place`](coach_core::placement::place), made absolute), GAME_ON
+//!   resumes;
 //! - under a referee, the policy sees the score VSSReferee confirms and its clock of play
 //!   ([`super::match_clock`]), not FIRASim's counters, which stay 0 and run through stoppages;
 //! - our side is a setting, kept all match as VSSReferee keeps the teams' sides; with
@@ -31,24 +32,24 @@
 //! link gives its frames ([`crate::radio::RadioLink::send`] and [`crate::radio::RadioLink::stop`]
 //! each take one), so a sink knows the number of each command without asking the output.
 
+mod referee_calls;
+
 use std::io::{self, IsTerminal, Write};
 use std::net::{Ipv4Addr, SocketAddr, SocketAddrV4, UdpSocket};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use coach_core::coach::{StopReason, TickOutput};
+use coach_core::coach::StopReason;
 use coach_core::field::Side;
 use coach_core::observation::MatchInfo;
-use coach_core::placement::{self, Placement, Situation};
 use coach_core::robot::WheelSpeeds;
-use coach_core::side_witness::{SideShown, SideWitness};
-use coach_core::world::{ROBOTS_PER_TEAM, RawFrame, TeamColor, World};
-use prost::Message;
+use coach_core::side_witness::SideWitness;
+use coach_core::world::{ROBOTS_PER_TEAM, TeamColor, World};
 use tracing::{debug, info, warn};
 
+use super::frame_sink::{FrameSink, LoopFrame, StopCause, StopSent};
 use super::status::StatusWindow;
 use crate::net::command::CommandOutput;
-use crate::net::referee::{self, CallKind, RefereeCall};
 use crate::net::socket::{self, MAX_DATAGRAM};
 use crate::net::vision::{SkipCounts, VisionDecoder, VisionFrame};
 use crate::team::Team;
@@ -126,98 +127,6 @@ pub struct RunStats {
     /// Changes of side the referee's ball placements showed.
     pub side_changes: u64,
 }
-
-/// What one frame did, as a recorder sees it.
-#[derive(Clone, Copy, Debug)]
-pub struct LoopFrame<'a> {
-    /// Microseconds since the loop started, when the datagram was read.
-    pub now_us: u64,
-    /// FIRASim's step counter.
-    pub step: u32,
-    /// The frame as it arrived (absolute).
-    pub raw: &'a RawFrame,
-    /// The validated world, team frame.
-    pub world: &'a World,
-    /// The match situation the coach saw.
-    pub info: &'a MatchInfo,
-    /// What the coach loop did.
-    pub tick: &'a TickOutput,
-    /// The commands actually sent (stops while the referee holds play).
-    pub sent: &'a [WheelSpeeds; ROBOTS_PER_TEAM],
-    /// The referee's state.
-    pub play: PlayState,
-    /// The side we defended in this frame.
-    pub side: Side,
-    /// Sequence number of the command sent for this frame.
-    pub seq: u16,
-}
-
-/// Why the loop sent a stop command outside a frame's answer.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum StopCause {
-    /// The referee's call put play in this state (HALT, STOP or a restart).
-    Referee(PlayState),
-    /// No valid vision within the timeout (sent once, then every [`STOP_REPEAT`]).
-    VisionLost,
-    /// The loop is ending.
-    Exit,
-}
-
-/// A stop command sent outside a frame's answer, as a recorder sees it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct StopSent {
-    /// Microseconds since the loop started.
-    pub now_us: u64,
-    /// Why.
-    pub cause: StopCause,
-    /// Its sequence number.
-    pub seq: u16,
-    /// Its radio flags: [`coach_core::wire::FLAG_STOP`] for the exit stops, 0 otherwise.
-    pub flags: u8,
-}
-
-/// A referee call the loop obeyed, as a recorder sees it.
-#[derive(Clone, Copy, Debug)]
-pub struct CallApplied<'a> {
-    /// Microseconds since the loop started.
-    pub now_us: u64,
-    /// The call.
-    pub call: &'a RefereeCall,
-    /// The referee's state after it.
-    pub play: PlayState,
-    /// The side we defend after it.
-    pub side: Side,
-    /// Whether it changed sides, and so reset the coach (frame stack and formation).
-    pub reset: bool,
-    /// The placement sent for a restart, in our team frame.
-    pub placement: Option<&'a Placement>,
-}
-
-/// A change of sides the referee's ball placement showed, as a recorder sees it.
-#[derive(Clone, Copy, Debug)]
-pub struct SideChanged<'a> {
-    /// Microseconds since the loop started.
-    pub now_us: u64,
-    /// What showed it; its side is the one we defend from this frame on.
-    pub shown: SideShown,
-    /// The restart's placement re-sent for the new side (team frame), if play had not resumed.
-    pub placement: Option<&'a Placement>,
-}
-
-/// Takes each frame's data: where a recorder plugs into the loop.
-pub trait FrameSink: Send {
-    /// Called once for every frame that became commands, after they were sent.
-    fn frame(&mut self, record: &LoopFrame<'_>);
-    /// Called for every referee call obeyed, after it took effect.
-    fn call(&mut self, _call: &CallApplied<'_>) {}
-    /// Called for every stop command sent outside a frame's answer, after it was sent.
-    fn stop(&mut self, _stop: &StopSent) {}
-    /// Called when the referee's ball placement changed our side, before the frame that showed it.
-    fn side_changed(&mut self, _change: &SideChanged<'_>) {}
-    /// Called once when the loop ends, after the exit stops.
-    fn finish(&mut self, _now_us: u64) {}
-}
-
 /// Why the loop could not start or went on no longer.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
@@ -514,43 +423,6 @@ impl Runner {
         }
     }
 
-    /// The referee's ball placement showed we defend the other side: take it, start the coach
-    /// over, re-send the restart's placement if play has not resumed, and return the frame's world
-    /// on the new side (`None` if it does not validate there).
-    fn follow_side_shown(&mut self, shown: SideShown, now_us: u64) -> Option<World> {
-        warn!(side = ?shown.side, situation = ?shown.situation, "the referee's ball placement shows we defend the other side: changing sides");
-        self.side = shown.side;
-        self.coach.reset();
-        self.stats.side_changes += 1;
-        let placement = (self.play != PlayState::Running).then(|| self.send_placement(shown.situation, shown.we_kick));
-        let change = SideChanged { now_us, shown, placement: placement.as_ref() };
-        for sink in &mut self.sinks {
-            sink.side_changed(&change);
-        }
-        match World::from_raw(&self.frame.raw, self.settings.team, self.side) {
-            Ok(world) => Some(world),
-            Err(e) => {
-                debug!(error = %e, "vision frame refused on the side shown");
-                self.stats.skipped.invalid += 1;
-                None
-            }
-        }
-    }
-
-    /// Sends our placement for a restart on the side we defend now; returns it (team frame).
-    fn send_placement(&mut self, situation: Situation, kicking: bool) -> Placement {
-        let placed = placement::place(situation, kicking, self.coach.formation());
-        let message = referee::placement_message(self.settings.team, self.side, &placed);
-        if let Some(tx) = self.placement_tx.as_ref() {
-            match tx.send_to(&message.encode_to_vec(), self.settings.placements) {
-                Ok(_) => self.stats.placements += 1,
-                Err(e) => warn!(error = %e, "placement not sent"),
-            }
-        }
-        info!(?situation, kicking, side = ?self.side, "restart: placement sent");
-        placed
-    }
-
     fn take_seq(&mut self) -> u16 {
         let seq = self.next_seq;
         self.next_seq = seq.wrapping_add(1);
@@ -605,80 +477,6 @@ impl Runner {
             self.send_stop(now, StopCause::VisionLost);
         } else if self.last_stop.is_none_or(|t| now.saturating_duration_since(t) >= STOP_REPEAT) {
             self.send_stop(now, StopCause::VisionLost);
-        }
-    }
-
-    fn poll_referee(&mut self, buf: &mut [u8]) -> Result<(), RunError> {
-        loop {
-            let Some(rx) = self.referee.as_ref() else { return Ok(()) };
-            let n = match rx.recv(buf) {
-                Ok(n) => n,
-                Err(e) if is_timeout(&e) => return Ok(()),
-                Err(cause) => return Err(RunError::Read { what: "referee", cause }),
-            };
-            match RefereeCall::decode(buf.get(..n).unwrap_or(&[])) {
-                Ok(call) => self.on_call(&call),
-                Err(e) => {
-                    self.stats.referee_skipped += 1;
-                    debug!(error = %e, "referee datagram skipped");
-                }
-            }
-        }
-    }
-
-    fn on_call(&mut self, call: &RefereeCall) {
-        self.stats.referee_calls += 1;
-        let half = call.half.map(|h| h as u8);
-        match call.kind {
-            CallKind::Restart(r) if r.kind == referee::RestartKind::KickOff => {
-                self.clock.on_kickoff(r.kicker, half, call.timestamp);
-            }
-            _ => self.clock.on_other_call(half, call.timestamp),
-        }
-        let mut reset = false;
-        if let Some(swapped) = call.half.and_then(referee::sides_swapped).filter(|_| self.settings.swap_at_half) {
-            // Only a change of half moves us, so a side the ball placements showed is kept.
-            if swapped != self.half_swapped {
-                self.half_swapped = swapped;
-                self.side = self.side.other();
-                info!(side = ?self.side, half = ?call.half, "the teams changed sides");
-                self.coach.reset();
-                reset = true;
-            }
-        }
-        let before = self.play;
-        let mut placement = None;
-        self.play = match call.kind {
-            CallKind::Halt => {
-                self.side_witness.close();
-                PlayState::Halted
-            }
-            CallKind::Stop => PlayState::Stopped,
-            CallKind::GameOn => {
-                self.side_witness.game_on();
-                PlayState::Running
-            }
-            CallKind::Restart(restart) => {
-                let (situation, kicking) = restart.for_team(self.settings.team, self.side);
-                self.side_witness.restart(situation, kicking);
-                placement = Some(self.send_placement(situation, kicking));
-                PlayState::Placing
-            }
-        };
-        if before != self.play {
-            info!(play = ?self.play, "referee");
-        }
-        let now = Instant::now();
-        let now_us = self.now_us(now);
-        if !self.sinks.is_empty() {
-            let applied =
-                CallApplied { now_us, call, play: self.play, side: self.side, reset, placement: placement.as_ref() };
-            for sink in &mut self.sinks {
-                sink.call(&applied);
-            }
-        }
-        if self.play != PlayState::Running {
-            self.send_stop(now, StopCause::Referee(self.play));
         }
     }
 
