@@ -1,0 +1,54 @@
+//! The simulator server's placements as VSSReferee checks them: colliding ones refused, others kept.
+
+use super::*;
+use crate::net::vssref::{Frame, Robot};
+
+fn server() -> SimServer {
+    let loopback = |port| SocketAddrV4::new(Ipv4Addr::LOCALHOST, port);
+    SimServer::bind(SimServerSettings {
+        vision: loopback(9),
+        commands: loopback(0),
+        referee: loopback(9),
+        placements: loopback(0),
+        iface: Ipv4Addr::LOCALHOST,
+        speed: 1.0,
+        referee_config: RefereeConfig::default(),
+        command_timeout_frames: 6,
+        placement_frames: 0,
+    })
+    .unwrap()
+}
+
+fn placement(color: super::super::vssref::Color, robots: &[(u32, f64, f64)]) -> VssRefPlacement {
+    let robots = robots.iter().map(|&(robot_id, x, y)| Robot { robot_id, x, y, orientation: 0.0 }).collect();
+    VssRefPlacement { world: Some(Frame { team_color: color as i32, robots }) }
+}
+
+#[test]
+fn colliding_placements_are_refused_for_vssreferee_s_defaults() {
+    use super::super::vssref::Color;
+    let mut s = server();
+    let restart = sim_referee::Restart { kicker: Some(TeamColor::Yellow), situation: Situation::KickOff };
+    let yellow = placement(Color::Yellow, &[(0, -0.30, 0.0), (1, -0.25, 0.02), (2, -0.6, 0.0)]);
+    let pause = Pause { restart, frames_left: 0, placed: [Some(yellow), None] };
+    s.place(&pause);
+    let positions = s.physics.robots().map(|r| r.pos);
+    assert_eq!(coach_core::placement::first_collision(&positions), None, "{positions:?}");
+    assert_eq!(s.result.placements_refused, 1);
+    assert!(s.referee.events().iter().any(|e| matches!(
+        e.kind,
+        sim_referee::EventKind::PlacementRefused { team_a: TeamColor::Yellow, id_a: 0, id_b: 1, .. }
+    )));
+    assert!((positions[0] - Vec2::new(-0.675, 0.0)).norm() < 1e-6, "yellow's goalkeeper (robot 0) in goal");
+}
+
+#[test]
+fn placements_apart_are_kept() {
+    use super::super::vssref::Color;
+    let mut s = server();
+    let restart = sim_referee::Restart { kicker: Some(TeamColor::Yellow), situation: Situation::KickOff };
+    let yellow = placement(Color::Yellow, &[(0, -0.30, 0.0), (1, -0.30, 0.2), (2, -0.6, 0.0)]);
+    s.place(&Pause { restart, frames_left: 0, placed: [Some(yellow), None] });
+    assert_eq!(s.result.placements_refused, 0);
+    assert!((s.physics.robots()[1].pos - Vec2::new(-0.30, 0.2)).norm() < 1e-6);
+}
