@@ -224,14 +224,7 @@ impl<P: Policy> Coach<P> {
         };
         self.last_valid_us = Some(now);
         self.vision_ok = true;
-        let mut out = TickOutput {
-            formation: self.formation,
-            wheels: [WheelSpeeds::STOP; ROBOTS_PER_TEAM],
-            decided: false,
-            decision: None,
-            policy_error: None,
-            stopped: None,
-        };
+        let mut out = self.undecided([WheelSpeeds::STOP; ROBOTS_PER_TEAM], None);
         if let Some(obs) = self.observe(world, info) {
             out.decided = true;
             match self.policy.decide(&obs) {
@@ -259,14 +252,7 @@ impl<P: Policy> Coach<P> {
         if !self.check_vision(now) {
             return self.stopped(StopReason::VisionLost);
         }
-        TickOutput {
-            formation: self.formation,
-            wheels: self.last_wheels,
-            decided: false,
-            decision: None,
-            policy_error: None,
-            stopped: None,
-        }
+        self.undecided(self.last_wheels, None)
     }
 
     fn advance_clock(&mut self, now_us: u64) -> u64 {
@@ -287,14 +273,12 @@ impl<P: Policy> Coach<P> {
 
     fn stopped(&mut self, reason: StopReason) -> TickOutput {
         self.last_wheels = [WheelSpeeds::STOP; ROBOTS_PER_TEAM];
-        TickOutput {
-            formation: self.formation,
-            wheels: self.last_wheels,
-            decided: false,
-            decision: None,
-            policy_error: None,
-            stopped: Some(reason),
-        }
+        self.undecided(self.last_wheels, Some(reason))
+    }
+
+    /// An output with no decision in it: the formation in force, these wheels.
+    fn undecided(&self, wheels: [WheelSpeeds; ROBOTS_PER_TEAM], stopped: Option<StopReason>) -> TickOutput {
+        TickOutput { formation: self.formation, wheels, decided: false, decision: None, policy_error: None, stopped }
     }
 
     /// The formation in force.
