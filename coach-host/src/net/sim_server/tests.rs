@@ -2,6 +2,7 @@
 
 use super::*;
 use crate::net::vssref::{Frame, Robot};
+use coach_core::field::Vec2;
 
 fn server() -> SimServer {
     let loopback = |port| SocketAddrV4::new(Ipv4Addr::LOCALHOST, port);
