@@ -1,10 +1,11 @@
 //! The deployment loop of `coach run`: FIRASim vision and VSSReferee calls in, wheel commands out.
 //!
 //! One thread does everything, in the order a frame needs it: read a vision datagram (waiting at
-//! most [`POLL`]), validate it into coach-core's [`World`] in the team frame, tick coach-core's
-//! coach loop, and send the commands at once. Before each vision datagram is handled, and while
-//! none comes, it drains the referee socket (so a call that came first applies to the frame), and
-//! it ticks the coach's idle path so that 100 ms without valid vision stops the robots.
+//! most [`POLL`]), validate it into coach-core's [`World`](coach_core::world::World) in the team
+//! frame, tick coach-core's coach loop, and send the commands at once. Before each vision datagram
+//! is handled, and while none comes, it drains the referee socket (so a call that came first
+//! applies to the frame), and it ticks the coach's idle path so that 100 ms without valid vision
+//! stops the robots.
 //!
 //! Promises:
 //! - a datagram that is not a usable frame (garbage, truncated, another message, NaN, ids out of
@@ -32,22 +33,21 @@
 //! link gives its frames ([`crate::radio::RadioLink::send`] and [`crate::radio::RadioLink::stop`]
 //! each take one), so a sink knows the number of each command without asking the output.
 
+mod output;
 mod referee_calls;
+mod vision_frame;
 
 use std::io::{self, IsTerminal, Write};
 use std::net::{Ipv4Addr, SocketAddr, SocketAddrV4, UdpSocket};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use coach_core::coach::StopReason;
 use coach_core::field::Side;
-use coach_core::observation::MatchInfo;
-use coach_core::robot::WheelSpeeds;
 use coach_core::side_witness::SideWitness;
-use coach_core::world::{ROBOTS_PER_TEAM, TeamColor, World};
-use tracing::{debug, info, warn};
+use coach_core::world::TeamColor;
+use tracing::info;
 
-use super::frame_sink::{FrameSink, LoopFrame, StopCause, StopSent};
+use super::frame_sink::{FrameSink, StopCause, StopSent};
 use super::status::StatusWindow;
 use crate::net::command::CommandOutput;
 use crate::net::socket::{self, MAX_DATAGRAM};
@@ -337,147 +337,6 @@ impl Runner {
 
     fn now_us(&self, at: Instant) -> u64 {
         u64::try_from(at.saturating_duration_since(self.started).as_micros()).unwrap_or(u64::MAX)
-    }
-
-    fn match_info(&self) -> MatchInfo {
-        if self.settings.referee.is_some() {
-            let (goals_for, goals_against) = self.clock.score();
-            return MatchInfo { goals_for, goals_against, time_left: self.clock.time_left() };
-        }
-        let (ours, theirs) = match self.settings.team {
-            TeamColor::Yellow => (self.frame.goals_yellow, self.frame.goals_blue),
-            TeamColor::Blue => (self.frame.goals_blue, self.frame.goals_yellow),
-        };
-        let match_ms = 2.0 * f64::from(self.settings.half_secs.max(1.0)) * 1000.0;
-        let time_left = (1.0 - f64::from(self.frame.step) / match_ms).clamp(0.0, 1.0) as f32;
-        let goals = |g: u32| u16::try_from(g).unwrap_or(u16::MAX);
-        MatchInfo { goals_for: goals(ours), goals_against: goals(theirs), time_left }
-    }
-
-    fn on_vision(&mut self, bytes: &[u8], received: Instant) {
-        if let Err(skip) = self.decoder.decode_into(bytes, &mut self.frame) {
-            debug!(?skip, len = bytes.len(), "vision datagram skipped");
-            self.stats.skipped.count(skip);
-            return;
-        }
-        let world = match World::from_raw(&self.frame.raw, self.settings.team, self.side) {
-            Ok(w) => w,
-            Err(e) => {
-                debug!(error = %e, "vision frame refused");
-                self.stats.skipped.invalid += 1;
-                return;
-            }
-        };
-        self.decoder.accept(self.frame.step);
-        let ball = self.frame.raw.ball.map(|b| coach_core::field::Vec2::new(b.x, b.y));
-        let now_us = self.now_us(received);
-        let world = match self.side_witness.frame(ball).filter(|_| self.settings.side_from_referee) {
-            Some(shown) if shown.side != self.side => match self.follow_side_shown(shown, now_us) {
-                Some(world) => world,
-                None => return,
-            },
-            Some(shown) => {
-                info!(side = ?shown.side, situation = ?shown.situation, "the referee's ball placement confirms our side");
-                world
-            }
-            None => world,
-        };
-        self.clock.on_frame(self.frame.step, ball, self.side, self.play == PlayState::Running);
-        let info = self.match_info();
-        let tick = self.coach.tick(now_us, Ok(&world), &info);
-        self.last_tick = received;
-        self.vision_seen = true;
-        if self.vision_lost {
-            self.vision_lost = false;
-            info!("vision is back: the robots resume");
-        }
-        let sent = if self.play == PlayState::Running && tick.stopped.is_none() {
-            tick.wheels
-        } else {
-            [WheelSpeeds::STOP; ROBOTS_PER_TEAM]
-        };
-        let seq = self.send(&sent);
-        self.stats.frames += 1;
-        let latency = received.elapsed();
-        self.window.record(latency);
-        if let Some(all) = self.latencies_ns.as_mut() {
-            all.push(u32::try_from(latency.as_nanos()).unwrap_or(u32::MAX));
-        }
-        // The sinks' place in the loop: every frame that became commands, after sending.
-        if !self.sinks.is_empty() {
-            let record = LoopFrame {
-                now_us,
-                step: self.frame.step,
-                raw: &self.frame.raw,
-                world: &world,
-                info: &info,
-                tick: &tick,
-                sent: &sent,
-                play: self.play,
-                side: self.side,
-                seq,
-            };
-            for sink in &mut self.sinks {
-                sink.frame(&record);
-            }
-        }
-    }
-
-    fn take_seq(&mut self) -> u16 {
-        let seq = self.next_seq;
-        self.next_seq = seq.wrapping_add(1);
-        seq
-    }
-
-    /// Hands `wheels` to the output; returns the command's sequence number.
-    fn send(&mut self, wheels: &[WheelSpeeds; ROBOTS_PER_TEAM]) -> u16 {
-        if let Err(e) = self.output.send(wheels) {
-            self.stats.send_errors += 1;
-            if self.stats.send_errors.is_power_of_two() {
-                warn!(error = %e, count = self.stats.send_errors, "commands not delivered");
-            }
-        }
-        self.take_seq()
-    }
-
-    fn report_stop(&mut self, stop: StopSent) {
-        for sink in &mut self.sinks {
-            sink.stop(&stop);
-        }
-    }
-
-    fn send_stop(&mut self, now: Instant, cause: StopCause) {
-        let seq = self.send(&[WheelSpeeds::STOP; ROBOTS_PER_TEAM]);
-        self.stats.stops += 1;
-        self.last_stop = Some(now);
-        self.report_stop(StopSent { now_us: self.now_us(now), cause, seq, flags: 0 });
-    }
-
-    fn check_idle(&mut self) {
-        let now = Instant::now();
-        if now.saturating_duration_since(self.last_tick) < IDLE_EVERY {
-            return;
-        }
-        self.last_tick = now;
-        let out = self.coach.idle(self.now_us(now));
-        if out.stopped != Some(StopReason::VisionLost) {
-            return;
-        }
-        if !self.vision_seen {
-            // Vision has not started yet: nothing was lost, but the robots are still held.
-            if self.last_stop.is_none_or(|t| now.saturating_duration_since(t) >= STOP_REPEAT) {
-                self.send_stop(now, StopCause::VisionLost);
-            }
-            return;
-        }
-        if !self.vision_lost {
-            self.vision_lost = true;
-            self.stats.vision_losses += 1;
-            warn!("no valid vision for 100 ms: the robots are stopped");
-            self.send_stop(now, StopCause::VisionLost);
-        } else if self.last_stop.is_none_or(|t| now.saturating_duration_since(t) >= STOP_REPEAT) {
-            self.send_stop(now, StopCause::VisionLost);
-        }
     }
 
     fn print_status(&mut self) {
