@@ -84,6 +84,20 @@ pub fn sender(iface: Ipv4Addr) -> io::Result<UdpSocket> {
     Ok(socket.into())
 }
 
+/// The next datagram waiting on `socket`, its length in `buf`; `None` when nothing came in time
+/// (a non-blocking socket with nothing waiting, a read timeout, a signal).
+pub fn recv_waiting(socket: &UdpSocket, buf: &mut [u8]) -> io::Result<Option<usize>> {
+    match socket.recv(buf) {
+        Ok(n) => Ok(Some(n)),
+        Err(e)
+            if matches!(e.kind(), io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut | io::ErrorKind::Interrupted) =>
+        {
+            Ok(None)
+        }
+        Err(e) => Err(e),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -113,5 +127,21 @@ mod tests {
             let (n, _) = rx.recv_from(&mut buf).unwrap();
             assert_eq!(&buf[..n], b"hello");
         }
+    }
+
+    #[test]
+    fn nothing_waiting_is_none_and_a_datagram_its_length() {
+        let rx = receiver(SocketAddrV4::new(Ipv4Addr::LOCALHOST, 0), Ipv4Addr::LOCALHOST).unwrap();
+        rx.set_nonblocking(true).unwrap();
+        let mut buf = [0u8; 16];
+        assert_eq!(recv_waiting(&rx, &mut buf).unwrap(), None);
+        let tx = sender(Ipv4Addr::LOCALHOST).unwrap();
+        tx.send_to(b"frame", rx.local_addr().unwrap()).unwrap();
+        rx.set_nonblocking(false).unwrap();
+        rx.set_read_timeout(Some(Duration::from_secs(2))).unwrap();
+        assert_eq!(recv_waiting(&rx, &mut buf).unwrap(), Some(5));
+        assert_eq!(&buf[..5], b"frame");
+        rx.set_read_timeout(Some(Duration::from_millis(20))).unwrap();
+        assert_eq!(recv_waiting(&rx, &mut buf).unwrap(), None, "a read timeout is nothing waiting too");
     }
 }

@@ -10,6 +10,7 @@ use prost::Message;
 use tracing::debug;
 
 use super::super::fira::{self, Packet};
+use super::super::socket;
 use super::super::vssref::{self, VssRefPlacement};
 use super::SimServer;
 use crate::sim::judging::color_index;
@@ -20,20 +21,12 @@ pub(super) fn on_field(x: f64, y: f64) -> Option<Vec2> {
     (p.x.is_finite() && p.y.is_finite()).then(|| Vec2::new(p.x.clamp(-0.72, 0.72), p.y.clamp(-0.62, 0.62)))
 }
 
-fn is_timeout(e: &io::Error) -> bool {
-    matches!(e.kind(), io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut | io::ErrorKind::Interrupted)
-}
-
 impl SimServer {
     /// Applies every command datagram waiting: wheel speeds (not applied during a pause) and
     /// replacements.
     pub(super) fn read_commands(&mut self, buf: &mut [u8]) -> io::Result<()> {
         loop {
-            let n = match self.commands.recv(buf) {
-                Ok(n) => n,
-                Err(e) if is_timeout(&e) => return Ok(()),
-                Err(e) => return Err(e),
-            };
+            let Some(n) = socket::recv_waiting(&self.commands, buf)? else { return Ok(()) };
             let Ok(packet) = Packet::decode(buf.get(..n).unwrap_or(&[])) else {
                 self.result.bad_datagrams += 1;
                 continue;
@@ -79,11 +72,7 @@ impl SimServer {
     /// Keeps each team's latest placement during a pause; one outside a pause is ignored.
     pub(super) fn read_placements(&mut self, buf: &mut [u8]) -> io::Result<()> {
         loop {
-            let n = match self.placements.recv(buf) {
-                Ok(n) => n,
-                Err(e) if is_timeout(&e) => return Ok(()),
-                Err(e) => return Err(e),
-            };
+            let Some(n) = socket::recv_waiting(&self.placements, buf)? else { return Ok(()) };
             let color = match VssRefPlacement::decode(buf.get(..n).unwrap_or(&[])) {
                 Ok(p) => p.world.as_ref().and_then(|w| match vssref::Color::try_from(w.team_color) {
                     Ok(vssref::Color::Yellow) => Some((TeamColor::Yellow, p.clone())),

@@ -187,10 +187,6 @@ fn bind(what: &'static str, addr: SocketAddrV4, iface: Ipv4Addr) -> Result<UdpSo
     socket::receiver(addr, iface).map_err(|cause| RunError::Bind { what, addr, cause })
 }
 
-fn is_timeout(e: &io::Error) -> bool {
-    matches!(e.kind(), io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut | io::ErrorKind::Interrupted)
-}
-
 impl Runner {
     /// Opens the sockets; nothing is sent yet.
     pub fn bind(settings: RunSettings, coach: Team, output: Box<dyn CommandOutput>) -> Result<Runner, RunError> {
@@ -318,8 +314,8 @@ impl Runner {
                 return Ok(());
             }
             self.poll_referee(&mut call_buf)?;
-            match self.vision.recv(&mut buf) {
-                Ok(n) => {
+            match socket::recv_waiting(&self.vision, &mut buf) {
+                Ok(Some(n)) => {
                     let received = Instant::now();
                     // A call that came while we waited for this frame applies to it.
                     self.poll_referee(&mut call_buf)?;
@@ -327,7 +323,7 @@ impl Runner {
                         self.on_vision(bytes, received);
                     }
                 }
-                Err(e) if is_timeout(&e) => {}
+                Ok(None) => {}
                 Err(cause) => return Err(RunError::Read { what: "vision", cause }),
             }
             self.check_idle();

@@ -9,8 +9,9 @@ use coach_core::world::World;
 use prost::Message;
 use tracing::{debug, info, warn};
 
-use super::{PlayState, RunError, Runner, is_timeout};
+use super::{PlayState, RunError, Runner};
 use crate::net::referee::{self, CallKind, RefereeCall};
+use crate::net::socket;
 use crate::run::frame_sink::{CallApplied, SideChanged, StopCause};
 
 impl Runner {
@@ -54,9 +55,9 @@ impl Runner {
     pub(super) fn poll_referee(&mut self, buf: &mut [u8]) -> Result<(), RunError> {
         loop {
             let Some(rx) = self.referee.as_ref() else { return Ok(()) };
-            let n = match rx.recv(buf) {
-                Ok(n) => n,
-                Err(e) if is_timeout(&e) => return Ok(()),
+            let n = match socket::recv_waiting(rx, buf) {
+                Ok(Some(n)) => n,
+                Ok(None) => return Ok(()),
                 Err(cause) => return Err(RunError::Read { what: "referee", cause }),
             };
             match RefereeCall::decode(buf.get(..n).unwrap_or(&[])) {
