@@ -15,6 +15,14 @@
 //! - `coach bench infer [--model PATH] [--json]` prints the inference figures only
 //!   (`{"tract_infer_us", "mlp_infer_us"}`).
 //!
+//! The deployed path and the no_std MLP are timed before the first tract call of the process:
+//! tract's AVX kernels return with the upper halves of the vector registers in use, and after
+//! that the MLP's SSE code ran about 3× slower on this machine (AMD EPYC, Zen 5: 9.3 µs a decision
+//! instead of 3.0, back to 3.0 after a `vzeroupper`). No deployed path runs tract (`coach run`,
+//! `play`, `eval` and training load models into [`OwnedMlp`]), so the figures are the deployed
+//! ones. [`tick`] therefore times the deployed ticks, then the MLP alone, then the tract ticks,
+//! then tract alone.
+//!
 //! The model is `--model`, else `models/ddpg.onnx` if it exists, else a seeded random
 //! 180-128-128-27 Q-network made in memory ([`model::BenchModel::choose`]); the text report says
 //! which, and with `--json` it goes to standard error. Allocations are counted by the `coach`
@@ -36,6 +44,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 use coach_core::coach::{Coach, CoachConfig};
+use coach_core::observation::Observation;
 use coach_core::skills::TeamSkills;
 use serde::Serialize;
 
@@ -141,28 +150,41 @@ impl From<crate::model::ModelError> for BenchError {
     }
 }
 
-/// Times inference alone on both backends over observations of `recording`.
+/// Times inference alone on both backends over observations of `recording`, the MLP first.
 pub fn infer(model: &BenchModel, recording: &RecordedPlay) -> Result<InferReport, BenchError> {
-    let every = recording.len().div_ceil(INFER_OBSERVATIONS).max(1);
-    let observations = recording.observations(every);
-    let mut buffer = model.weight_buffer();
-    let mut mlp = model.mlp(&mut buffer)?;
-    let mut tract = model.tract()?;
-    let mlp_infer_us = measure_inference(&mut mlp, &observations, INFER_CALLS)
-        .map_err(|cause| BenchError::Inference { backend: "the no_std MLP", cause })?;
-    let tract_infer_us = measure_inference(&mut tract, &observations, INFER_CALLS)
-        .map_err(|cause| BenchError::Inference { backend: "tract", cause })?;
-    Ok(InferReport { tract_infer_us, mlp_infer_us })
+    let observations = infer_observations(recording);
+    let mlp_infer_us = infer_mlp(model, &observations)?;
+    Ok(InferReport { tract_infer_us: infer_tract(model, &observations)?, mlp_infer_us })
 }
 
-/// Times the tick on both paths over `recording`, then inference alone.
+/// Times the deployed tick and the MLP alone, then the tract tick and tract alone, over
+/// `recording` (in that order: see the module doc).
 pub fn tick(model: &BenchModel, recording: &RecordedPlay) -> Result<TickReport, BenchError> {
+    let observations = infer_observations(recording);
     let policy = OwnedMlp::from_blob(model.blob(), model.origin())?;
     let mut team = Team::new(model.description().to_string(), TeamPolicy::Learned(policy));
     let mlp = measure_ticks(&mut team, recording);
+    let mlp_infer_us = infer_mlp(model, &observations)?;
     let mut coach = Coach::new(model.tract()?, TeamSkills::default(), CoachConfig::default());
     let tract = measure_ticks(&mut coach, recording);
-    Ok(TickReport { mlp, tract, infer: infer(model, recording)? })
+    let infer = InferReport { tract_infer_us: infer_tract(model, &observations)?, mlp_infer_us };
+    Ok(TickReport { mlp, tract, infer })
+}
+
+fn infer_observations(recording: &RecordedPlay) -> Vec<Observation> {
+    recording.observations(recording.len().div_ceil(INFER_OBSERVATIONS).max(1))
+}
+
+fn infer_mlp(model: &BenchModel, observations: &[Observation]) -> Result<f64, BenchError> {
+    let mut buffer = model.weight_buffer();
+    let mut mlp = model.mlp(&mut buffer)?;
+    measure_inference(&mut mlp, observations, INFER_CALLS)
+        .map_err(|cause| BenchError::Inference { backend: "the no_std MLP", cause })
+}
+
+fn infer_tract(model: &BenchModel, observations: &[Observation]) -> Result<f64, BenchError> {
+    measure_inference(&mut model.tract()?, observations, INFER_CALLS)
+        .map_err(|cause| BenchError::Inference { backend: "tract", cause })
 }
 
 fn allocs_text(allocs: Option<f64>) -> String {
