@@ -11,7 +11,11 @@ import sys
 
 
 def short(spec):
-    return "DDPG" if spec.startswith("onnx:") and "ddpg" in spec else spec
+    if spec.startswith("onnx:"):
+        for name in ("ddpg", "ddqn"):
+            if name in spec:
+                return name.upper()
+    return spec
 
 
 def main():
