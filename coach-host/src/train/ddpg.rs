@@ -4,8 +4,11 @@
 //! turns into roles (below −0.34 attacker, below 0.34 defender, else goalkeeper). The critic values
 //! (observation, action) pairs. Exploration adds Ornstein–Uhlenbeck noise (time-correlated, so a
 //! formation is held for a while rather than flickering); targets are soft-updated with τ. Every
-//! default is the paper's code's value unless its doc says otherwise. Each episode is logged
-//! (return, goals, penalties, critic and actor loss, noise scale, formation counts).
+//! default is the paper's code's value unless its doc says otherwise. TD3's three fixes are
+//! options, off by default: a twin critic whose smaller target is the target, noise on the target
+//! actor's action, and actor steps delayed behind the critic's. Each episode is logged (return,
+//! goals, penalties, critic and actor loss, critic value and TD target, noise scale, formation
+//! counts).
 
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -66,6 +69,17 @@ pub struct DdpgConfig {
     pub learning_starts: usize,
     /// Gradient steps per environment decision (paper: 1).
     pub updates_per_step: f32,
+    /// A second critic, and targets from the smaller of the two target critics (TD3's clipped
+    /// double Q, against the single critic's overestimation; paper: off).
+    pub twin_critics: bool,
+    /// Critic steps per actor step; target networks follow the actor (TD3: 2; paper: 1).
+    pub policy_delay: u32,
+    /// Standard deviation of the Gaussian noise added to the target actor's action before the
+    /// target critic values it, so the target is an average over nearby actions (TD3: 0.2;
+    /// paper: 0, none).
+    pub target_noise: f32,
+    /// That noise is clipped to ± this (TD3: 0.5).
+    pub target_noise_clip: f32,
     /// Ornstein–Uhlenbeck mean reversion θ (paper: 0.15).
     pub ou_theta: f32,
     /// Ornstein–Uhlenbeck scale σ at the start (paper: 0.3).
@@ -95,6 +109,10 @@ impl Default for DdpgConfig {
             batch_size: 32,
             learning_starts: 1000,
             updates_per_step: 1.0,
+            twin_critics: false,
+            policy_delay: 1,
+            target_noise: 0.0,
+            target_noise_clip: 0.5,
             ou_theta: 0.15,
             ou_sigma: 0.3,
             ou_sigma_end: 0.3,
@@ -144,12 +162,30 @@ fn networks(config: &DdpgConfig, rng: &mut Pcg64Mcg) -> Result<(TrainableMlp, Tr
     actor_dims.push(ACTION_DIM);
     let mut actor_acts = vec![Activation::Relu; config.hidden.len()];
     actor_acts.push(Activation::Tanh);
+    Ok((TrainableMlp::new(&actor_dims, &actor_acts, rng)?, critic_network(config, rng)?))
+}
+
+fn critic_network(config: &DdpgConfig, rng: &mut Pcg64Mcg) -> Result<TrainableMlp> {
     let mut critic_dims = vec![OBS_DIM + ACTION_DIM];
     critic_dims.extend(&config.hidden);
     critic_dims.push(1);
     let mut critic_acts = vec![Activation::Relu; config.hidden.len()];
     critic_acts.push(Activation::Identity);
-    Ok((TrainableMlp::new(&actor_dims, &actor_acts, rng)?, TrainableMlp::new(&critic_dims, &critic_acts, rng)?))
+    TrainableMlp::new(&critic_dims, &critic_acts, rng)
+}
+
+/// The target actor's actions with clipped Gaussian noise (TD3's target smoothing), kept in the
+/// actor's range; drawn from `rng` so a run stays reproducible.
+fn smoothed(actions: Tensor, config: &DdpgConfig, rng: &mut Pcg64Mcg) -> Result<Tensor> {
+    let clip = config.target_noise_clip;
+    let noise: Vec<f32> = (0..actions.elem_count())
+        .map(|_| {
+            let n: f32 = StandardNormal.sample(rng);
+            (n * config.target_noise).clamp(-clip, clip)
+        })
+        .collect();
+    let noise = Tensor::from_vec(noise, actions.shape(), actions.device())?;
+    Ok((actions + noise)?.clamp(-1f32, 1f32)?)
 }
 
 #[derive(Debug, Serialize, Deserialize)]
@@ -168,6 +204,26 @@ struct Nets {
     critic: TrainableMlp,
     actor_target: TrainableMlp,
     critic_target: TrainableMlp,
+    /// The second critic and its target, with `twin_critics`.
+    twin: Option<(TrainableMlp, TrainableMlp)>,
+}
+
+/// The networks a run starts from, drawn from the run's seed; targets start as copies.
+fn build_nets(config: &DdpgConfig) -> Result<Nets> {
+    let mut init_rng = Pcg64Mcg::seed_from_u64(config.seed);
+    let (actor, critic) = networks(config, &mut init_rng)?;
+    let (actor_target, critic_target) = networks(config, &mut init_rng)?;
+    actor_target.copy_from(&actor)?;
+    critic_target.copy_from(&critic)?;
+    // Drawn after the paper's four, so runs without a twin keep their weights.
+    let twin = if config.twin_critics {
+        let (twin, twin_target) = (critic_network(config, &mut init_rng)?, critic_network(config, &mut init_rng)?);
+        twin_target.copy_from(&twin)?;
+        Some((twin, twin_target))
+    } else {
+        None
+    };
+    Ok(Nets { actor, critic, actor_target, critic_target, twin })
 }
 
 fn save_checkpoint(path: &Path, nets: &Nets, state: &Checkpoint) -> Result<()> {
@@ -175,6 +231,10 @@ fn save_checkpoint(path: &Path, nets: &Nets, state: &Checkpoint) -> Result<()> {
     tensors.extend(nets.critic.tensors("critic"));
     tensors.extend(nets.actor_target.tensors("actor_target"));
     tensors.extend(nets.critic_target.tensors("critic_target"));
+    if let Some((twin, twin_target)) = &nets.twin {
+        tensors.extend(twin.tensors("critic2"));
+        tensors.extend(twin_target.tensors("critic2_target"));
+    }
     super::run::write_checkpoint(path, &tensors, state)
 }
 
@@ -183,11 +243,19 @@ fn load_checkpoint(path: &Path, config: &DdpgConfig, nets: &Nets) -> Result<Chec
     if state.config.hidden != config.hidden {
         return Err(TrainError::HiddenLayers { found: state.config.hidden, expected: config.hidden.clone() });
     }
+    require(
+        state.config.twin_critics == config.twin_critics,
+        "the checkpoint's twin_critics differs from the config's",
+    )?;
     let tensors = super::run::read_checkpoint_tensors(path)?;
     nets.actor.load(&tensors, "actor")?;
     nets.critic.load(&tensors, "critic")?;
     nets.actor_target.load(&tensors, "actor_target")?;
     nets.critic_target.load(&tensors, "critic_target")?;
+    if let Some((twin, twin_target)) = &nets.twin {
+        twin.load(&tensors, "critic2")?;
+        twin_target.load(&tensors, "critic2_target")?;
+    }
     Ok(state)
 }
 
@@ -201,17 +269,18 @@ pub fn train(
     bar: &ProgressBar,
 ) -> Result<TrainSummary> {
     require(config.envs >= 1 && config.batch_size >= 1, "envs and batch size must be at least 1")?;
+    require(config.policy_delay >= 1, "policy_delay must be at least 1")?;
+    require(config.target_noise >= 0.0 && config.target_noise_clip >= 0.0, "target noise must not be negative")?;
     config.env.check_deployable().map_err(TrainError::Config)?;
     let opponents = Opponents::parse(&config.opponents)?;
-    let mut init_rng = Pcg64Mcg::seed_from_u64(config.seed);
-    let (actor, critic) = networks(config, &mut init_rng)?;
-    let (actor_target, critic_target) = networks(config, &mut init_rng)?;
-    actor_target.copy_from(&actor)?;
-    critic_target.copy_from(&critic)?;
-    let nets = Nets { actor, critic, actor_target, critic_target };
+    let nets = build_nets(config)?;
     let adam = |lr| ParamsAdamW { lr, weight_decay: 0.0, ..ParamsAdamW::default() };
     let mut actor_opt = AdamW::new(nets.actor.vars(), adam(config.actor_learning_rate))?;
     let mut critic_opt = AdamW::new(nets.critic.vars(), adam(config.critic_learning_rate))?;
+    let mut twin_opt = match &nets.twin {
+        Some((twin, _)) => Some(AdamW::new(twin.vars(), adam(config.critic_learning_rate))?),
+        None => None,
+    };
     let (mut episode, mut total_steps, mut gradient_steps) = (0u32, 0u64, 0u64);
     let mut selection = Selection::default();
     if let Some(ckpt) = resume {
@@ -272,24 +341,40 @@ pub fn train(
             while replay.len() >= config.learning_starts && update_credit >= 1.0 {
                 update_credit -= 1.0;
                 let batch = replay.sample(config.batch_size, &mut rng)?;
-                let next_actions = nets.actor_target.forward(&batch.next_obs)?;
-                let next_q =
-                    nets.critic_target.forward(&Tensor::cat(&[&batch.next_obs, &next_actions], 1)?)?.squeeze(1)?;
+                let mut next_actions = nets.actor_target.forward(&batch.next_obs)?;
+                if config.target_noise > 0.0 {
+                    next_actions = smoothed(next_actions, config, &mut rng)?;
+                }
+                let next_input = Tensor::cat(&[&batch.next_obs, &next_actions], 1)?;
+                let mut next_q = nets.critic_target.forward(&next_input)?.squeeze(1)?;
+                if let Some((_, twin_target)) = &nets.twin {
+                    next_q = next_q.minimum(&twin_target.forward(&next_input)?.squeeze(1)?)?;
+                }
                 let not_done = batch.dones.affine(-1.0, 1.0)?;
                 let y = (&batch.rewards + (next_q * not_done)?.affine(f64::from(config.gamma), 0.0)?)?.detach();
-                let q = nets.critic.forward(&Tensor::cat(&[&batch.obs, &batch.actions], 1)?)?.squeeze(1)?;
+                let input = Tensor::cat(&[&batch.obs, &batch.actions], 1)?;
+                let q = nets.critic.forward(&input)?.squeeze(1)?;
                 values.push(q.mean_all()?.to_scalar::<f32>()?);
                 targets.push(y.mean_all()?.to_scalar::<f32>()?);
-                let critic_loss = (q - y)?.sqr()?.mean_all()?;
+                let critic_loss = (q - &y)?.sqr()?.mean_all()?;
                 critic_opt.backward_step(&critic_loss)?;
-                let policy_actions = nets.actor.forward(&batch.obs)?;
-                let actor_loss =
-                    nets.critic.forward(&Tensor::cat(&[&batch.obs, &policy_actions], 1)?)?.mean_all()?.neg()?;
-                actor_opt.backward_step(&actor_loss)?;
-                nets.actor_target.soft_update(&nets.actor, config.tau)?;
-                nets.critic_target.soft_update(&nets.critic, config.tau)?;
                 critic_losses.push(critic_loss.to_scalar::<f32>()?);
-                actor_losses.push(actor_loss.to_scalar::<f32>()?);
+                if let (Some((twin, _)), Some(opt)) = (&nets.twin, twin_opt.as_mut()) {
+                    let twin_loss = (twin.forward(&input)?.squeeze(1)? - &y)?.sqr()?.mean_all()?;
+                    opt.backward_step(&twin_loss)?;
+                }
+                if gradient_steps % u64::from(config.policy_delay) == 0 {
+                    let policy_actions = nets.actor.forward(&batch.obs)?;
+                    let actor_loss =
+                        nets.critic.forward(&Tensor::cat(&[&batch.obs, &policy_actions], 1)?)?.mean_all()?.neg()?;
+                    actor_opt.backward_step(&actor_loss)?;
+                    nets.actor_target.soft_update(&nets.actor, config.tau)?;
+                    nets.critic_target.soft_update(&nets.critic, config.tau)?;
+                    if let Some((twin, twin_target)) = &nets.twin {
+                        twin_target.soft_update(twin, config.tau)?;
+                    }
+                    actor_losses.push(actor_loss.to_scalar::<f32>()?);
+                }
                 gradient_steps += 1;
             }
         }
@@ -369,31 +454,4 @@ pub fn train(
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn ou_noise_is_time_correlated_with_the_stationary_spread() {
-        let mut rng = Pcg64Mcg::seed_from_u64(9);
-        let mut ou = OuNoise::new(0.15);
-        let xs: Vec<f32> = (0..200_000).map(|_| ou.sample(0.3, &mut rng)[0]).collect();
-        let mean = xs.iter().sum::<f32>() / xs.len() as f32;
-        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f32>() / xs.len() as f32;
-        // Stationary variance of x ← (1 − θ)x + σε is σ² / (1 − (1 − θ)²).
-        let expected = 0.09 / (1.0 - 0.85f32 * 0.85);
-        assert!(mean.abs() < 0.05, "mean {mean}");
-        assert!((var - expected).abs() / expected < 0.05, "variance {var}, expected {expected}");
-        let lag1 = xs.windows(2).map(|w| (w[0] - mean) * (w[1] - mean)).sum::<f32>() / (xs.len() - 1) as f32 / var;
-        assert!((lag1 - 0.85).abs() < 0.02, "lag-1 correlation {lag1}, expected 1 − θ");
-        ou.reset();
-        assert_eq!(ou.state, [0.0; ACTION_DIM]);
-    }
-
-    #[test]
-    fn sigma_anneals_linearly_when_asked() {
-        let c = DdpgConfig { episodes: 100, ou_sigma: 0.3, ou_sigma_end: 0.1, ..DdpgConfig::default() };
-        assert!((sigma_at(&c, 0) - 0.3).abs() < 1e-6);
-        assert!((sigma_at(&c, 50) - 0.2).abs() < 1e-6);
-        assert!((sigma_at(&DdpgConfig::default(), 500) - 0.3).abs() < 1e-6, "the paper keeps σ fixed");
-    }
-}
+mod tests;

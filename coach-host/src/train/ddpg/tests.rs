@@ -1,0 +1,125 @@
+//! The DDPG learner: exploration noise, its schedule, TD3's target smoothing, and checkpoints.
+
+use super::*;
+
+#[test]
+fn ou_noise_is_time_correlated_with_the_stationary_spread() {
+    let mut rng = Pcg64Mcg::seed_from_u64(9);
+    let mut ou = OuNoise::new(0.15);
+    let xs: Vec<f32> = (0..200_000).map(|_| ou.sample(0.3, &mut rng)[0]).collect();
+    let mean = xs.iter().sum::<f32>() / xs.len() as f32;
+    let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f32>() / xs.len() as f32;
+    // Stationary variance of x ← (1 − θ)x + σε is σ² / (1 − (1 − θ)²).
+    let expected = 0.09 / (1.0 - 0.85f32 * 0.85);
+    assert!(mean.abs() < 0.05, "mean {mean}");
+    assert!((var - expected).abs() / expected < 0.05, "variance {var}, expected {expected}");
+    let lag1 = xs.windows(2).map(|w| (w[0] - mean) * (w[1] - mean)).sum::<f32>() / (xs.len() - 1) as f32 / var;
+    assert!((lag1 - 0.85).abs() < 0.02, "lag-1 correlation {lag1}, expected 1 − θ");
+    ou.reset();
+    assert_eq!(ou.state, [0.0; ACTION_DIM]);
+}
+
+#[test]
+fn sigma_anneals_linearly_when_asked() {
+    let c = DdpgConfig { episodes: 100, ou_sigma: 0.3, ou_sigma_end: 0.1, ..DdpgConfig::default() };
+    assert!((sigma_at(&c, 0) - 0.3).abs() < 1e-6);
+    assert!((sigma_at(&c, 50) - 0.2).abs() < 1e-6);
+    assert!((sigma_at(&DdpgConfig::default(), 500) - 0.3).abs() < 1e-6, "the paper keeps σ fixed");
+}
+
+#[test]
+fn target_smoothing_is_clipped_kept_in_range_and_reproducible() {
+    let config = DdpgConfig { target_noise: 5.0, target_noise_clip: 0.5, ..DdpgConfig::default() };
+    let row = [0.9f32, -0.9, 0.0];
+    let actions = || Tensor::new(&[row; 200], &candle_core::Device::Cpu).unwrap();
+    let draw = |seed| {
+        let mut rng = Pcg64Mcg::seed_from_u64(seed);
+        smoothed(actions(), &config, &mut rng).unwrap().to_vec2::<f32>().unwrap()
+    };
+    let noisy = draw(4);
+    assert_eq!(noisy, draw(4), "the noise comes from the run's generator");
+    assert_ne!(noisy, draw(5));
+    for r in &noisy {
+        for (x, a) in r.iter().zip(row) {
+            assert!((-1.0..=1.0).contains(x), "{x} left the actor's range");
+            assert!((x - a).abs() <= 0.5 + 1e-6, "{x} moved more than the clip from {a}");
+        }
+    }
+    let at_clip = noisy.iter().filter(|r| (r[2].abs() - 0.5).abs() < 1e-6).count();
+    assert!(at_clip > 150, "σ = 10 × the clip puts most samples on it, {at_clip} of 200 did");
+}
+
+#[test]
+fn twin_critics_are_checkpointed_and_a_mismatched_checkpoint_is_refused() {
+    let dir = std::env::temp_dir().join(format!("coach-ddpg-ckpt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let twin = DdpgConfig { hidden: vec![8], twin_critics: true, ..DdpgConfig::default() };
+    let saved = build_nets(&twin).unwrap();
+    let path = dir.join("run.ckpt");
+    let state = Checkpoint {
+        algorithm: "ddpg".into(),
+        config: twin.clone(),
+        episode: 2,
+        total_steps: 5,
+        gradient_steps: 1,
+        selection: Selection::default(),
+    };
+    save_checkpoint(&path, &saved, &state).unwrap();
+    let other_seed = DdpgConfig { seed: 2, ..twin.clone() };
+    let loaded = build_nets(&other_seed).unwrap();
+    let second_critic = |n: &Nets| n.twin.as_ref().unwrap().0.forward_one(&[0.1; OBS_DIM + ACTION_DIM]).unwrap();
+    assert_ne!(second_critic(&saved), second_critic(&loaded));
+    assert_eq!(load_checkpoint(&path, &other_seed, &loaded).unwrap().episode, 2);
+    assert_eq!(second_critic(&saved), second_critic(&loaded), "the second critic resumes too");
+    let single = DdpgConfig { twin_critics: false, ..twin.clone() };
+    let err = load_checkpoint(&path, &single, &build_nets(&single).unwrap()).unwrap_err().to_string();
+    assert!(err.contains("twin_critics"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_run_without_a_twin_draws_the_papers_weights() {
+    let paper = DdpgConfig { hidden: vec![8], ..DdpgConfig::default() };
+    let td3 = DdpgConfig { twin_critics: true, ..paper.clone() };
+    let (a, b) = (build_nets(&paper).unwrap(), build_nets(&td3).unwrap());
+    let (obs, pair) = ([0.2; OBS_DIM], [0.2; OBS_DIM + ACTION_DIM]);
+    assert_eq!(a.actor.forward_one(&obs).unwrap(), b.actor.forward_one(&obs).unwrap());
+    assert_eq!(a.critic.forward_one(&pair).unwrap(), b.critic.forward_one(&pair).unwrap());
+    assert_eq!(a.critic_target.forward_one(&pair).unwrap(), b.critic_target.forward_one(&pair).unwrap());
+    assert!(a.twin.is_none() && b.twin.is_some());
+}
+
+#[test]
+fn a_td3_run_learns_and_is_reproducible() {
+    let dir = std::env::temp_dir().join(format!("coach-td3-{}", std::process::id()));
+    let config = DdpgConfig {
+        episodes: 2,
+        hidden: vec![16],
+        env: EnvConfig { half_secs: 10.0, ..EnvConfig::default() },
+        batch_size: 8,
+        learning_starts: 16,
+        twin_critics: true,
+        policy_delay: 2,
+        target_noise: 0.2,
+        checkpoint_every: 0,
+        ..DdpgConfig::default()
+    };
+    let run = |name: &str| {
+        let paths = RunPaths::for_model(&dir.join(name).join("td3.onnx"));
+        std::fs::create_dir_all(dir.join(name)).unwrap();
+        let summary = train(&config, &paths, None, &AtomicBool::new(false), &ProgressBar::hidden()).unwrap();
+        let log = std::fs::read_to_string(&paths.log).unwrap();
+        (summary, log)
+    };
+    let (first, log) = run("a");
+    assert!(first.gradient_steps > 0, "{first:?}");
+    let last: serde_json::Value = serde_json::from_str(log.lines().last().unwrap()).unwrap();
+    assert!(last["actor_loss"].as_f64().unwrap() != 0.0, "the delayed actor still learns: {last}");
+    let (second, _) = run("b");
+    assert_eq!(first.spec, second.spec, "target noise comes from the run's seed");
+    let bad = DdpgConfig { policy_delay: 0, ..config.clone() };
+    let paths = RunPaths::for_model(&dir.join("c.onnx"));
+    let err = train(&bad, &paths, None, &AtomicBool::new(false), &ProgressBar::hidden()).unwrap_err();
+    assert!(err.to_string().contains("policy_delay"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
