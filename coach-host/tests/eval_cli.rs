@@ -52,6 +52,7 @@ fn write_log(path: &Path, episodes: u32) {
                 penalties: episode % 2,
                 loss: 0.1,
                 actor_loss: None,
+                second_critic_loss: None,
                 value_mean: 1.0 + episode as f32 * 0.01,
                 td_target_mean: 1.1 + episode as f32 * 0.01,
                 exploration: 0.5,

@@ -16,7 +16,11 @@ pub const DIAGNOSTICS_SIZE: (u32, u32) = (800, 900);
 
 type Series = (&'static str, fn(&EpisodeEntry) -> Option<f64>);
 
-const LOSSES: [Series; 2] = [("loss (critic's for DDPG)", |e| e.loss), ("actor loss", |e| e.actor_loss)];
+const LOSSES: [Series; 3] = [
+    ("loss (critic's for DDPG)", |e| e.loss),
+    ("actor loss", |e| e.actor_loss),
+    ("second critic's loss", |e| e.second_critic_loss),
+];
 const VALUES: [Series; 2] = [("Q(s, a) of sampled actions", |e| e.value_mean), ("TD target", |e| e.td_target_mean)];
 const TERMS: [Series; 5] = [
     ("ball potential", |e| e.reward_terms.map(|t| t.potential)),
@@ -131,6 +135,7 @@ mod tests {
             penalties: 0,
             loss: Some(1.0 / (1.0 + v)),
             actor_loss: None,
+            second_critic_loss: None,
             value_mean: with_figures.then_some(0.1 * v),
             td_target_mean: with_figures.then_some(0.1 * v + 0.05),
             reward_terms: with_figures.then_some(TermsEntry {

@@ -31,6 +31,9 @@ pub struct EpisodeEntry {
     /// Mean actor loss (DDPG).
     #[serde(default)]
     pub actor_loss: Option<f64>,
+    /// Mean loss of the second critic (DDPG with twin critics).
+    #[serde(default)]
+    pub second_critic_loss: Option<f64>,
     /// Mean value of the sampled actions (logs written since whole-match training).
     #[serde(default)]
     pub value_mean: Option<f64>,
@@ -132,6 +135,7 @@ mod tests {
             penalties: episode % 3,
             loss: 0.25,
             actor_loss: Some(0.5),
+            second_critic_loss: Some(0.75),
             value_mean: 2.0,
             td_target_mean: 2.5,
             exploration: 0.9,
@@ -155,7 +159,10 @@ mod tests {
         assert_eq!(entries[0].goal_difference(), -2);
         assert_eq!(entries[0].episode_return, -203.5);
         assert_eq!(entries[0].opponent, "balanced");
-        assert_eq!((entries[0].loss, entries[0].actor_loss), (Some(0.25), Some(0.5)));
+        assert_eq!(
+            (entries[0].loss, entries[0].actor_loss, entries[0].second_critic_loss),
+            (Some(0.25), Some(0.5), Some(0.75))
+        );
         assert_eq!((entries[0].value_mean, entries[0].td_target_mean), (Some(2.0), Some(2.5)));
         assert_eq!(entries[0].reward_terms.map(|t| t.goals), Some(-200.0));
         let old =

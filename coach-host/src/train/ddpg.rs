@@ -309,7 +309,7 @@ pub fn train(
         let mut goals = vec![(0u32, 0u32, 0u32); n];
         let mut terms = vec![RewardTerms::default(); n];
         let mut done = vec![false; n];
-        let (mut critic_losses, mut actor_losses) = (Vec::new(), Vec::new());
+        let (mut critic_losses, mut actor_losses, mut twin_losses) = (Vec::new(), Vec::new(), Vec::new());
         let (mut values, mut targets) = (Vec::new(), Vec::new());
         while !done.iter().all(|d| *d) {
             let mut actions = Vec::with_capacity(n);
@@ -362,6 +362,7 @@ pub fn train(
                 if let (Some((twin, _)), Some(opt)) = (&nets.twin, twin_opt.as_mut()) {
                     let twin_loss = (twin.forward(&input)?.squeeze(1)? - &y)?.sqr()?.mean_all()?;
                     opt.backward_step(&twin_loss)?;
+                    twin_losses.push(twin_loss.to_scalar::<f32>()?);
                 }
                 if gradient_steps % u64::from(config.policy_delay) == 0 {
                     let policy_actions = nets.actor.forward(&batch.obs)?;
@@ -391,6 +392,7 @@ pub fn train(
                 penalties: goals[i].2,
                 loss: mean(&critic_losses),
                 actor_loss: Some(mean(&actor_losses)),
+                second_critic_loss: nets.twin.as_ref().map(|_| mean(&twin_losses)),
                 value_mean: mean(&values),
                 td_target_mean: mean(&targets),
                 exploration: sigma,

@@ -322,6 +322,7 @@ pub fn train(
                 penalties: goals[i].2,
                 loss: mean_loss,
                 actor_loss: None,
+                second_critic_loss: None,
                 value_mean: mean(&values),
                 td_target_mean: mean(&targets),
                 exploration: epsilon(config, total_steps),

@@ -42,6 +42,9 @@ pub struct EpisodeLog {
     /// Mean actor loss since the last log line (DDPG only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub actor_loss: Option<f32>,
+    /// Mean loss of the second critic since the last log line (DDPG with `twin_critics` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub second_critic_loss: Option<f32>,
     /// Mean value the learner gave the sampled transitions' actions over those gradient steps:
     /// Q(s, a) of the online Q-network (DDQN), or of the critic (DDPG).
     pub value_mean: f32,

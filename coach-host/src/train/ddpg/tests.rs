@@ -115,6 +115,8 @@ fn a_td3_run_learns_and_is_reproducible() {
     assert!(first.gradient_steps > 0, "{first:?}");
     let last: serde_json::Value = serde_json::from_str(log.lines().last().unwrap()).unwrap();
     assert!(last["actor_loss"].as_f64().unwrap() != 0.0, "the delayed actor still learns: {last}");
+    let (critic, second) = (last["loss"].as_f64().unwrap(), last["second_critic_loss"].as_f64().unwrap());
+    assert!(critic > 0.0 && second > 0.0 && critic != second, "both critics' losses are logged: {last}");
     let (second, _) = run("b");
     assert_eq!(first.spec, second.spec, "target noise comes from the run's seed");
     let bad = DdpgConfig { policy_delay: 0, ..config.clone() };
