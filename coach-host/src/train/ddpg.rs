@@ -6,7 +6,8 @@
 //! formation is held for a while rather than flickering); targets are soft-updated with τ. Every
 //! default is the paper's code's value unless its doc says otherwise. TD3's three fixes are
 //! options, off by default: a twin critic whose smaller target is the target, noise on the target
-//! actor's action, and actor steps delayed behind the critic's. Each episode is logged (return,
+//! actor's action, and actor steps delayed behind the critic's; so is snapping the actions the
+//! critic learns from to the roles they select. Each episode is logged (return,
 //! goals, penalties, critic and actor loss, critic value and TD target, noise scale, formation
 //! counts).
 
@@ -17,7 +18,7 @@ use std::time::Instant;
 use super::error::{Result, TrainError, require};
 use candle_core::Tensor;
 use candle_nn::{AdamW, Optimizer, ParamsAdamW};
-use coach_core::formation::{FORMATION_COUNT, Formation};
+use coach_core::formation::{FORMATION_COUNT, Formation, Role};
 use coach_core::observation::OBS_DIM;
 use coach_core::reward::RewardTerms;
 use indicatif::ProgressBar;
@@ -80,6 +81,12 @@ pub struct DdpgConfig {
     pub target_noise: f32,
     /// That noise is clipped to ± this (TD3: 0.5).
     pub target_noise_clip: f32,
+    /// Actions are snapped to the middle of the role they select (−0.67, 0, 0.67) where the critic
+    /// learns from them: the replay keeps the roles played, and the target critic values the target
+    /// actor's roles. The critic then learns the values of formations and interpolates between
+    /// them, so its action gradient points toward a better neighbouring role instead of lying flat
+    /// inside a role's range, where an output changes nothing (paper: off).
+    pub snap_actions: bool,
     /// Ornstein–Uhlenbeck mean reversion θ (paper: 0.15).
     pub ou_theta: f32,
     /// Ornstein–Uhlenbeck scale σ at the start (paper: 0.3).
@@ -113,6 +120,7 @@ impl Default for DdpgConfig {
             policy_delay: 1,
             target_noise: 0.0,
             target_noise_clip: 0.5,
+            snap_actions: false,
             ou_theta: 0.15,
             ou_sigma: 0.3,
             ou_sigma_end: 0.3,
@@ -186,6 +194,18 @@ fn smoothed(actions: Tensor, config: &DdpgConfig, rng: &mut Pcg64Mcg) -> Result<
         .collect();
     let noise = Tensor::from_vec(noise, actions.shape(), actions.device())?;
     Ok((actions + noise)?.clamp(-1f32, 1f32)?)
+}
+
+/// Each output moved to the middle of the range of the role it selects.
+fn snapped_action(action: [f32; ACTION_DIM]) -> [f32; ACTION_DIM] {
+    action.map(|x| Role::from_ddpg(x).ddpg_center())
+}
+
+/// [`snapped_action`] over a batch of actions.
+fn snapped(actions: Tensor) -> Result<Tensor> {
+    let values: Vec<f32> =
+        actions.flatten_all()?.to_vec1::<f32>()?.into_iter().map(|x| Role::from_ddpg(x).ddpg_center()).collect();
+    Ok(Tensor::from_vec(values, actions.shape(), actions.device())?)
 }
 
 #[derive(Debug, Serialize, Deserialize)]
@@ -325,8 +345,9 @@ pub fn train(
                 if done[i] {
                     continue;
                 }
+                let stored = if config.snap_actions { snapped_action(actions[i]) } else { actions[i] };
                 // A match has no terminal state: its end is a time limit, so always bootstrap.
-                replay.push(&obs[i], &actions[i], s.reward, &s.obs, false);
+                replay.push(&obs[i], &stored, s.reward, &s.obs, false);
                 returns[i] += s.reward;
                 terms[i].add(&s.info.terms);
                 counts[i][usize::from(formations[i].index())] += 1;
@@ -344,6 +365,9 @@ pub fn train(
                 let mut next_actions = nets.actor_target.forward(&batch.next_obs)?;
                 if config.target_noise > 0.0 {
                     next_actions = smoothed(next_actions, config, &mut rng)?;
+                }
+                if config.snap_actions {
+                    next_actions = snapped(next_actions)?;
                 }
                 let next_input = Tensor::cat(&[&batch.next_obs, &next_actions], 1)?;
                 let mut next_q = nets.critic_target.forward(&next_input)?.squeeze(1)?;

@@ -125,3 +125,50 @@ fn a_td3_run_learns_and_is_reproducible() {
     assert!(err.to_string().contains("policy_delay"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn snapping_moves_each_output_to_the_middle_of_its_role() {
+    let row = [-0.95f32, -0.2, 0.34];
+    assert_eq!(snapped_action(row), [-0.67, 0.0, 0.67]);
+    assert_eq!(snapped_action([-0.34, 0.3399, f32::NAN]), [0.0, 0.0, 0.67]);
+    for r in [Role::Attacker, Role::Defender, Role::Goalkeeper] {
+        assert_eq!(snapped_action([r.ddpg_center(); ACTION_DIM]), [r.ddpg_center(); ACTION_DIM]);
+    }
+    let rows = [row, [0.9, -0.5, 0.0], [-0.33, 0.35, -1.0]];
+    let batch = snapped(Tensor::new(&rows, &candle_core::Device::Cpu).unwrap()).unwrap();
+    assert_eq!(batch.to_vec2::<f32>().unwrap(), rows.map(|r| snapped_action(r).to_vec()).to_vec());
+    for r in rows {
+        assert_eq!(Formation::from_ddpg(snapped_action(r)), Formation::from_ddpg(r), "{r:?} keeps its roles");
+    }
+}
+
+#[test]
+fn a_snapped_run_learns_from_the_roles_it_played() {
+    let dir = std::env::temp_dir().join(format!("coach-ddpg-snap-{}", std::process::id()));
+    let plain = DdpgConfig {
+        episodes: 2,
+        hidden: vec![16],
+        env: EnvConfig { half_secs: 10.0, ..EnvConfig::default() },
+        batch_size: 8,
+        learning_starts: 16,
+        checkpoint_every: 0,
+        ..DdpgConfig::default()
+    };
+    let snap = DdpgConfig { snap_actions: true, ..plain.clone() };
+    let run = |name: &str, config: &DdpgConfig| {
+        let paths = RunPaths::for_model(&dir.join(name).join("ddpg.onnx"));
+        std::fs::create_dir_all(dir.join(name)).unwrap();
+        let summary = train(config, &paths, None, &AtomicBool::new(false), &ProgressBar::hidden()).unwrap();
+        let log = std::fs::read_to_string(&paths.log).unwrap();
+        let last: serde_json::Value = serde_json::from_str(log.lines().last().unwrap()).unwrap();
+        (summary, last)
+    };
+    let (snapped_run, last) = run("snap", &snap);
+    assert!(snapped_run.gradient_steps > 0 && last["loss"].as_f64().unwrap() > 0.0, "{last}");
+    let (plain_run, plain_last) = run("plain", &plain);
+    assert_eq!(snapped_run.total_steps, plain_run.total_steps, "matches of the same length");
+    assert_ne!(snapped_run.spec, plain_run.spec, "the critic learned from other actions");
+    assert_ne!(last["loss"], plain_last["loss"]);
+    assert_eq!(snapped_run.spec, run("again", &snap).0.spec, "a snapped run is reproducible");
+    std::fs::remove_dir_all(&dir).ok();
+}
