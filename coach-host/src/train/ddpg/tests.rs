@@ -89,36 +89,38 @@ fn a_run_without_a_twin_draws_the_papers_weights() {
     assert!(a.twin.is_none() && b.twin.is_some());
 }
 
-#[test]
-fn a_td3_run_learns_and_is_reproducible() {
-    let dir = std::env::temp_dir().join(format!("coach-td3-{}", std::process::id()));
-    let config = DdpgConfig {
+/// Two ten-second halves with a tiny network: enough for a few gradient steps.
+fn short_config() -> DdpgConfig {
+    DdpgConfig {
         episodes: 2,
         hidden: vec![16],
         env: EnvConfig { half_secs: 10.0, ..EnvConfig::default() },
         batch_size: 8,
         learning_starts: 16,
-        twin_critics: true,
-        policy_delay: 2,
-        target_noise: 0.2,
         checkpoint_every: 0,
         ..DdpgConfig::default()
-    };
-    let run = |name: &str| {
-        let paths = RunPaths::for_model(&dir.join(name).join("td3.onnx"));
-        std::fs::create_dir_all(dir.join(name)).unwrap();
-        let summary = train(&config, &paths, None, &AtomicBool::new(false), &ProgressBar::hidden()).unwrap();
-        let log = std::fs::read_to_string(&paths.log).unwrap();
-        (summary, log)
-    };
-    let (first, log) = run("a");
+    }
+}
+
+/// Trains `config` under `dir/name`; the summary and the log's last line.
+fn short_run(dir: &Path, name: &str, config: &DdpgConfig) -> (TrainSummary, serde_json::Value) {
+    let paths = RunPaths::for_model(&dir.join(name).join("ddpg.onnx"));
+    std::fs::create_dir_all(dir.join(name)).unwrap();
+    let summary = train(config, &paths, None, &AtomicBool::new(false), &ProgressBar::hidden()).unwrap();
+    let log = std::fs::read_to_string(&paths.log).unwrap();
+    (summary, serde_json::from_str(log.lines().last().unwrap()).unwrap())
+}
+
+#[test]
+fn a_td3_run_learns_and_is_reproducible() {
+    let dir = std::env::temp_dir().join(format!("coach-td3-{}", std::process::id()));
+    let config = DdpgConfig { twin_critics: true, policy_delay: 2, target_noise: 0.2, ..short_config() };
+    let (first, last) = short_run(&dir, "a", &config);
     assert!(first.gradient_steps > 0, "{first:?}");
-    let last: serde_json::Value = serde_json::from_str(log.lines().last().unwrap()).unwrap();
     assert!(last["actor_loss"].as_f64().unwrap() != 0.0, "the delayed actor still learns: {last}");
     let (critic, second) = (last["loss"].as_f64().unwrap(), last["second_critic_loss"].as_f64().unwrap());
     assert!(critic > 0.0 && second > 0.0 && critic != second, "both critics' losses are logged: {last}");
-    let (second, _) = run("b");
-    assert_eq!(first.spec, second.spec, "target noise comes from the run's seed");
+    assert_eq!(first.spec, short_run(&dir, "b", &config).0.spec, "target noise comes from the run's seed");
     let bad = DdpgConfig { policy_delay: 0, ..config.clone() };
     let paths = RunPaths::for_model(&dir.join("c.onnx"));
     let err = train(&bad, &paths, None, &AtomicBool::new(false), &ProgressBar::hidden()).unwrap_err();
@@ -145,30 +147,13 @@ fn snapping_moves_each_output_to_the_middle_of_its_role() {
 #[test]
 fn a_snapped_run_learns_from_the_roles_it_played() {
     let dir = std::env::temp_dir().join(format!("coach-ddpg-snap-{}", std::process::id()));
-    let plain = DdpgConfig {
-        episodes: 2,
-        hidden: vec![16],
-        env: EnvConfig { half_secs: 10.0, ..EnvConfig::default() },
-        batch_size: 8,
-        learning_starts: 16,
-        checkpoint_every: 0,
-        ..DdpgConfig::default()
-    };
-    let snap = DdpgConfig { snap_actions: true, ..plain.clone() };
-    let run = |name: &str, config: &DdpgConfig| {
-        let paths = RunPaths::for_model(&dir.join(name).join("ddpg.onnx"));
-        std::fs::create_dir_all(dir.join(name)).unwrap();
-        let summary = train(config, &paths, None, &AtomicBool::new(false), &ProgressBar::hidden()).unwrap();
-        let log = std::fs::read_to_string(&paths.log).unwrap();
-        let last: serde_json::Value = serde_json::from_str(log.lines().last().unwrap()).unwrap();
-        (summary, last)
-    };
-    let (snapped_run, last) = run("snap", &snap);
+    let snap = DdpgConfig { snap_actions: true, ..short_config() };
+    let (snapped_run, last) = short_run(&dir, "snap", &snap);
     assert!(snapped_run.gradient_steps > 0 && last["loss"].as_f64().unwrap() > 0.0, "{last}");
-    let (plain_run, plain_last) = run("plain", &plain);
+    let (plain_run, plain_last) = short_run(&dir, "plain", &short_config());
     assert_eq!(snapped_run.total_steps, plain_run.total_steps, "matches of the same length");
     assert_ne!(snapped_run.spec, plain_run.spec, "the critic learned from other actions");
     assert_ne!(last["loss"], plain_last["loss"]);
-    assert_eq!(snapped_run.spec, run("again", &snap).0.spec, "a snapped run is reproducible");
+    assert_eq!(snapped_run.spec, short_run(&dir, "again", &snap).0.spec, "a snapped run is reproducible");
     std::fs::remove_dir_all(&dir).ok();
 }
