@@ -7,9 +7,8 @@
 //! default is the paper's code's value unless its doc says otherwise. TD3's three fixes are
 //! options, off by default: a twin critic whose smaller target is the target, noise on the target
 //! actor's action, and actor steps delayed behind the critic's; so is snapping the actions the
-//! critic learns from to the roles they select. Each episode is logged (return,
-//! goals, penalties, critic and actor loss, critic value and TD target, noise scale, formation
-//! counts).
+//! critic learns from to the roles they select. Each episode is logged (return, goals, penalties,
+//! critic and actor loss, critic value and TD target, noise scale, formation counts).
 
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -196,15 +195,19 @@ fn smoothed(actions: Tensor, config: &DdpgConfig, rng: &mut Pcg64Mcg) -> Result<
     Ok((actions + noise)?.clamp(-1f32, 1f32)?)
 }
 
-/// Each output moved to the middle of the range of the role it selects.
-fn snapped_action(action: [f32; ACTION_DIM]) -> [f32; ACTION_DIM] {
-    action.map(|x| Role::from_ddpg(x).ddpg_center())
+/// An output moved to the middle of the range of the role it selects.
+fn snap(x: f32) -> f32 {
+    Role::from_ddpg(x).ddpg_center()
 }
 
-/// [`snapped_action`] over a batch of actions.
+/// [`snap`] on each robot's output.
+fn snapped_action(action: [f32; ACTION_DIM]) -> [f32; ACTION_DIM] {
+    action.map(snap)
+}
+
+/// [`snap`] on every output of a batch of actions.
 fn snapped(actions: Tensor) -> Result<Tensor> {
-    let values: Vec<f32> =
-        actions.flatten_all()?.to_vec1::<f32>()?.into_iter().map(|x| Role::from_ddpg(x).ddpg_center()).collect();
+    let values: Vec<f32> = actions.flatten_all()?.to_vec1::<f32>()?.into_iter().map(snap).collect();
     Ok(Tensor::from_vec(values, actions.shape(), actions.device())?)
 }
 
