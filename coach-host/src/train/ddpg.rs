@@ -6,9 +6,10 @@
 //! formation is held for a while rather than flickering); targets are soft-updated with τ. Every
 //! default is the paper's code's value unless its doc says otherwise. TD3's three fixes are
 //! options, off by default: a twin critic whose smaller target is the target, noise on the target
-//! actor's action, and actor steps delayed behind the critic's; so is snapping the actions the
-//! critic learns from to the roles they select. Each episode is logged (return, goals, penalties,
-//! critic and actor loss, critic value and TD target, noise scale, formation counts).
+//! actor's action, and actor steps delayed behind the critic's; so are snapping the actions the
+//! critic learns from to the roles they select, and a per-robot critic (`critic.rs`). Each episode
+//! is logged (return, goals, penalties, critic and actor loss, critic value and TD target, noise
+//! scale, formation counts).
 
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -33,6 +34,9 @@ use super::replay::Replay;
 use super::run::{EpisodeLog, EpisodeLogger, Opponents, RunPaths, paper_opponents};
 use super::selection::{Selection, SelectionConfig};
 use crate::model::spec::{Activation, Mapping};
+pub use critic::Critic;
+
+mod critic;
 
 /// Actor outputs: one per robot.
 pub const ACTION_DIM: usize = 3;
@@ -86,6 +90,9 @@ pub struct DdpgConfig {
     /// them, so its action gradient points toward a better neighbouring role instead of lying flat
     /// inside a role's range, where an output changes nothing (paper: off).
     pub snap_actions: bool,
+    /// How the critic values an action: of the observation and all three outputs together (the
+    /// paper's), or as the sum of each robot's role values, interpolated between role middles.
+    pub critic: Critic,
     /// Ornstein–Uhlenbeck mean reversion θ (paper: 0.15).
     pub ou_theta: f32,
     /// Ornstein–Uhlenbeck scale σ at the start (paper: 0.3).
@@ -120,6 +127,7 @@ impl Default for DdpgConfig {
             target_noise: 0.0,
             target_noise_clip: 0.5,
             snap_actions: false,
+            critic: Critic::Joint,
             ou_theta: 0.15,
             ou_sigma: 0.3,
             ou_sigma_end: 0.3,
@@ -173,12 +181,7 @@ fn networks(config: &DdpgConfig, rng: &mut Pcg64Mcg) -> Result<(TrainableMlp, Tr
 }
 
 fn critic_network(config: &DdpgConfig, rng: &mut Pcg64Mcg) -> Result<TrainableMlp> {
-    let mut critic_dims = vec![OBS_DIM + ACTION_DIM];
-    critic_dims.extend(&config.hidden);
-    critic_dims.push(1);
-    let mut critic_acts = vec![Activation::Relu; config.hidden.len()];
-    critic_acts.push(Activation::Identity);
-    TrainableMlp::new(&critic_dims, &critic_acts, rng)
+    config.critic.network(&config.hidden, rng)
 }
 
 /// The target actor's actions with clipped Gaussian noise (TD3's target smoothing), kept in the
@@ -270,6 +273,7 @@ fn load_checkpoint(path: &Path, config: &DdpgConfig, nets: &Nets) -> Result<Chec
         state.config.twin_critics == config.twin_critics,
         "the checkpoint's twin_critics differs from the config's",
     )?;
+    require(state.config.critic == config.critic, "the checkpoint's critic differs from the config's")?;
     let tensors = super::run::read_checkpoint_tensors(path)?;
     nets.actor.load(&tensors, "actor")?;
     nets.critic.load(&tensors, "critic")?;
@@ -372,29 +376,27 @@ pub fn train(
                 if config.snap_actions {
                     next_actions = snapped(next_actions)?;
                 }
-                let next_input = Tensor::cat(&[&batch.next_obs, &next_actions], 1)?;
-                let mut next_q = nets.critic_target.forward(&next_input)?.squeeze(1)?;
+                let critic = config.critic;
+                let mut next_q = critic.value(&nets.critic_target, &batch.next_obs, &next_actions)?;
                 if let Some((_, twin_target)) = &nets.twin {
-                    next_q = next_q.minimum(&twin_target.forward(&next_input)?.squeeze(1)?)?;
+                    next_q = next_q.minimum(&critic.value(twin_target, &batch.next_obs, &next_actions)?)?;
                 }
                 let not_done = batch.dones.affine(-1.0, 1.0)?;
                 let y = (&batch.rewards + (next_q * not_done)?.affine(f64::from(config.gamma), 0.0)?)?.detach();
-                let input = Tensor::cat(&[&batch.obs, &batch.actions], 1)?;
-                let q = nets.critic.forward(&input)?.squeeze(1)?;
+                let q = critic.value(&nets.critic, &batch.obs, &batch.actions)?;
                 values.push(q.mean_all()?.to_scalar::<f32>()?);
                 targets.push(y.mean_all()?.to_scalar::<f32>()?);
                 let critic_loss = (q - &y)?.sqr()?.mean_all()?;
                 critic_opt.backward_step(&critic_loss)?;
                 critic_losses.push(critic_loss.to_scalar::<f32>()?);
                 if let (Some((twin, _)), Some(opt)) = (&nets.twin, twin_opt.as_mut()) {
-                    let twin_loss = (twin.forward(&input)?.squeeze(1)? - &y)?.sqr()?.mean_all()?;
+                    let twin_loss = (critic.value(twin, &batch.obs, &batch.actions)? - &y)?.sqr()?.mean_all()?;
                     opt.backward_step(&twin_loss)?;
                     twin_losses.push(twin_loss.to_scalar::<f32>()?);
                 }
                 if gradient_steps % u64::from(config.policy_delay) == 0 {
                     let policy_actions = nets.actor.forward(&batch.obs)?;
-                    let actor_loss =
-                        nets.critic.forward(&Tensor::cat(&[&batch.obs, &policy_actions], 1)?)?.mean_all()?.neg()?;
+                    let actor_loss = critic.value(&nets.critic, &batch.obs, &policy_actions)?.mean_all()?.neg()?;
                     actor_opt.backward_step(&actor_loss)?;
                     nets.actor_target.soft_update(&nets.actor, config.tau)?;
                     nets.critic_target.soft_update(&nets.critic, config.tau)?;
