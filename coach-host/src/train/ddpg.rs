@@ -34,7 +34,7 @@ use super::replay::Replay;
 use super::run::{EpisodeLog, EpisodeLogger, Opponents, RunPaths, paper_opponents};
 use super::selection::{Selection, SelectionConfig};
 use crate::model::spec::{Activation, Mapping};
-pub use critic::Critic;
+pub use critic::CriticKind;
 
 mod critic;
 
@@ -92,7 +92,7 @@ pub struct DdpgConfig {
     pub snap_actions: bool,
     /// How the critic values an action: of the observation and all three outputs together (the
     /// paper's), or as the sum of each robot's role values, interpolated between role middles.
-    pub critic: Critic,
+    pub critic: CriticKind,
     /// Ornstein–Uhlenbeck mean reversion θ (paper: 0.15).
     pub ou_theta: f32,
     /// Ornstein–Uhlenbeck scale σ at the start (paper: 0.3).
@@ -127,7 +127,7 @@ impl Default for DdpgConfig {
             target_noise: 0.0,
             target_noise_clip: 0.5,
             snap_actions: false,
-            critic: Critic::Joint,
+            critic: CriticKind::Joint,
             ou_theta: 0.15,
             ou_sigma: 0.3,
             ou_sigma_end: 0.3,
@@ -177,11 +177,7 @@ fn networks(config: &DdpgConfig, rng: &mut Pcg64Mcg) -> Result<(TrainableMlp, Tr
     actor_dims.push(ACTION_DIM);
     let mut actor_acts = vec![Activation::Relu; config.hidden.len()];
     actor_acts.push(Activation::Tanh);
-    Ok((TrainableMlp::new(&actor_dims, &actor_acts, rng)?, critic_network(config, rng)?))
-}
-
-fn critic_network(config: &DdpgConfig, rng: &mut Pcg64Mcg) -> Result<TrainableMlp> {
-    config.critic.network(&config.hidden, rng)
+    Ok((TrainableMlp::new(&actor_dims, &actor_acts, rng)?, config.critic.network(&config.hidden, rng)?))
 }
 
 /// The target actor's actions with clipped Gaussian noise (TD3's target smoothing), kept in the
@@ -243,7 +239,10 @@ fn build_nets(config: &DdpgConfig) -> Result<Nets> {
     critic_target.copy_from(&critic)?;
     // Drawn after the paper's four, so runs without a twin keep their weights.
     let twin = if config.twin_critics {
-        let (twin, twin_target) = (critic_network(config, &mut init_rng)?, critic_network(config, &mut init_rng)?);
+        let (twin, twin_target) = (
+            config.critic.network(&config.hidden, &mut init_rng)?,
+            config.critic.network(&config.hidden, &mut init_rng)?,
+        );
         twin_target.copy_from(&twin)?;
         Some((twin, twin_target))
     } else {
@@ -376,27 +375,27 @@ pub fn train(
                 if config.snap_actions {
                     next_actions = snapped(next_actions)?;
                 }
-                let critic = config.critic;
-                let mut next_q = critic.value(&nets.critic_target, &batch.next_obs, &next_actions)?;
+                let kind = config.critic;
+                let mut next_q = kind.value(&nets.critic_target, &batch.next_obs, &next_actions)?;
                 if let Some((_, twin_target)) = &nets.twin {
-                    next_q = next_q.minimum(&critic.value(twin_target, &batch.next_obs, &next_actions)?)?;
+                    next_q = next_q.minimum(&kind.value(twin_target, &batch.next_obs, &next_actions)?)?;
                 }
                 let not_done = batch.dones.affine(-1.0, 1.0)?;
                 let y = (&batch.rewards + (next_q * not_done)?.affine(f64::from(config.gamma), 0.0)?)?.detach();
-                let q = critic.value(&nets.critic, &batch.obs, &batch.actions)?;
+                let q = kind.value(&nets.critic, &batch.obs, &batch.actions)?;
                 values.push(q.mean_all()?.to_scalar::<f32>()?);
                 targets.push(y.mean_all()?.to_scalar::<f32>()?);
                 let critic_loss = (q - &y)?.sqr()?.mean_all()?;
                 critic_opt.backward_step(&critic_loss)?;
                 critic_losses.push(critic_loss.to_scalar::<f32>()?);
                 if let (Some((twin, _)), Some(opt)) = (&nets.twin, twin_opt.as_mut()) {
-                    let twin_loss = (critic.value(twin, &batch.obs, &batch.actions)? - &y)?.sqr()?.mean_all()?;
+                    let twin_loss = (kind.value(twin, &batch.obs, &batch.actions)? - &y)?.sqr()?.mean_all()?;
                     opt.backward_step(&twin_loss)?;
                     twin_losses.push(twin_loss.to_scalar::<f32>()?);
                 }
                 if gradient_steps % u64::from(config.policy_delay) == 0 {
                     let policy_actions = nets.actor.forward(&batch.obs)?;
-                    let actor_loss = critic.value(&nets.critic, &batch.obs, &policy_actions)?.mean_all()?.neg()?;
+                    let actor_loss = kind.value(&nets.critic, &batch.obs, &policy_actions)?.mean_all()?.neg()?;
                     actor_opt.backward_step(&actor_loss)?;
                     nets.actor_target.soft_update(&nets.actor, config.tau)?;
                     nets.critic_target.soft_update(&nets.critic, config.tau)?;

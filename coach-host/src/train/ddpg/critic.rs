@@ -1,7 +1,7 @@
 //! What the DDPG critic values an action with.
 //!
-//! [`Critic::Joint`] is the paper's: one network of the observation and the three actor outputs.
-//! [`Critic::PerRobot`] sees the observation alone and gives each robot's value of playing
+//! [`CriticKind::Joint`] is the paper's: one network of the observation and the three actor outputs.
+//! [`CriticKind::PerRobot`] sees the observation alone and gives each robot's value of playing
 //! attacker, defender and goalkeeper, as the per-robot DDQN does; an action's value is the sum over
 //! robots of their output's value, read off the straight line through the values of the two roles
 //! whose middles (−0.67, 0, 0.67) the output lies between, the outer lines carried on to ±1. At a
@@ -19,16 +19,17 @@ use serde::{Deserialize, Serialize};
 
 use super::ACTION_DIM;
 use crate::model::spec::Activation;
+use crate::train::action_values::PER_ROBOT_OUTPUTS;
 use crate::train::error::Result;
 use crate::train::net::TrainableMlp;
 
-/// Roles a robot can play; a per-robot critic's outputs for a robot are in `Role::digit` order.
-const ROLES: usize = 3;
+/// Outputs a per-robot critic gives each robot, in `Role::digit` order.
+const ROLES: usize = PER_ROBOT_OUTPUTS / ROBOTS_PER_TEAM;
 
 /// How the critic values an (observation, action) pair.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
-pub enum Critic {
+pub enum CriticKind {
     /// One value of the observation and the three outputs together (the paper's).
     #[default]
     Joint,
@@ -37,12 +38,12 @@ pub enum Critic {
     PerRobot,
 }
 
-impl Critic {
+impl CriticKind {
     /// A fresh critic network with `hidden` layers, drawn from `rng`.
     pub fn network(self, hidden: &[usize], rng: &mut Pcg64Mcg) -> Result<TrainableMlp> {
         let (inputs, outputs) = match self {
-            Critic::Joint => (OBS_DIM + ACTION_DIM, 1),
-            Critic::PerRobot => (OBS_DIM, ROBOTS_PER_TEAM * ROLES),
+            CriticKind::Joint => (OBS_DIM + ACTION_DIM, 1),
+            CriticKind::PerRobot => (OBS_DIM, PER_ROBOT_OUTPUTS),
         };
         let mut dims = vec![inputs];
         dims.extend(hidden);
@@ -56,8 +57,8 @@ impl Critic {
     /// `(B, ACTION_DIM)` give `(B,)`, differentiable in both the weights and the actions.
     pub fn value(self, net: &TrainableMlp, obs: &Tensor, actions: &Tensor) -> Result<Tensor> {
         match self {
-            Critic::Joint => Ok(net.forward(&Tensor::cat(&[obs, actions], 1)?)?.squeeze(1)?),
-            Critic::PerRobot => per_robot_value(&net.forward(obs)?, actions),
+            CriticKind::Joint => Ok(net.forward(&Tensor::cat(&[obs, actions], 1)?)?.squeeze(1)?),
+            CriticKind::PerRobot => per_robot_value(&net.forward(obs)?, actions),
         }
     }
 }
@@ -65,16 +66,17 @@ impl Critic {
 /// The sum over robots of each output's value on the line through its neighbouring roles' values;
 /// `role_values` is `(B, 9)`, `actions` `(B, 3)`.
 fn per_robot_value(role_values: &Tensor, actions: &Tensor) -> Result<Tensor> {
-    let half_width = f64::from(Role::Goalkeeper.ddpg_center());
-    debug_assert_eq!(Role::Defender.ddpg_center(), 0.0);
-    debug_assert_eq!(Role::Attacker.ddpg_center(), -Role::Goalkeeper.ddpg_center());
+    let centre = |r: Role| f64::from(r.ddpg_center());
+    let defender_centre = centre(Role::Defender);
+    let keeper_side = 1.0 / (centre(Role::Goalkeeper) - defender_centre);
+    let attacker_side = 1.0 / (defender_centre - centre(Role::Attacker));
     let mut per_robot = Vec::with_capacity(ROBOTS_PER_TEAM);
     for robot in 0..ROBOTS_PER_TEAM {
         let role = |r: Role| role_values.narrow(1, robot * ROLES + usize::from(r.digit()), 1);
         let (attacker, defender, keeper) = (role(Role::Attacker)?, role(Role::Defender)?, role(Role::Goalkeeper)?);
         let output = actions.narrow(1, robot, 1)?;
-        let toward_keeper = output.relu()?.affine(1.0 / half_width, 0.0)?;
-        let toward_attacker = output.neg()?.relu()?.affine(1.0 / half_width, 0.0)?;
+        let toward_keeper = output.affine(keeper_side, -defender_centre * keeper_side)?.relu()?;
+        let toward_attacker = output.affine(-attacker_side, defender_centre * attacker_side)?.relu()?;
         let on_keeper_side = (&defender + ((keeper - &defender)? * toward_keeper)?)?;
         per_robot.push((on_keeper_side + ((attacker - &defender)? * toward_attacker)?)?);
     }
@@ -122,9 +124,12 @@ mod tests {
     }
 
     #[test]
-    fn beyond_the_outer_middle_the_slope_still_points_back_to_a_better_inner_role() {
+    fn beyond_the_outer_middles_the_lines_carry_on_and_point_back_to_a_better_inner_role() {
         let actions = Var::new(&[[-0.95f32, 0.95, 0.0]], &Device::Cpu).unwrap();
         let value = per_robot_value(&role_values(1), actions.as_tensor()).unwrap();
+        // Robot 0 on the A–D line carried past A, robot 1 on the D–G line past G, robot 2 at D.
+        let expected = (2.0 - 0.95 / 0.67) + (-1.0 + 4.0 * 0.95 / 0.67) + 5.0;
+        assert!((value.to_vec1::<f32>().unwrap()[0] - expected).abs() < 1e-4, "{value}, expected {expected}");
         let slopes = value.sum_all().unwrap().backward().unwrap();
         let slopes = slopes.get(actions.as_tensor()).unwrap().to_vec2::<f32>().unwrap()[0].clone();
         assert!(slopes[0] > 0.0, "A (1) is worse than D (2): up, {slopes:?}");
@@ -132,16 +137,16 @@ mod tests {
     }
 
     #[test]
-    fn the_joint_critic_is_the_network_of_observation_and_action() {
+    fn the_joint_critic_sees_observation_and_action_and_the_per_robot_one_the_observation_alone() {
         let mut rng = Pcg64Mcg::seed_from_u64(3);
-        let net = Critic::Joint.network(&[8], &mut rng).unwrap();
+        let net = CriticKind::Joint.network(&[8], &mut rng).unwrap();
         let (obs, action) = ([0.1f32; OBS_DIM], [0.5f32, -0.5, 0.0]);
         let pair: Vec<f32> = obs.iter().chain(&action).copied().collect();
-        let value = Critic::Joint
+        let value = CriticKind::Joint
             .value(&net, &Tensor::new(&[obs], &Device::Cpu).unwrap(), &Tensor::new(&[action], &Device::Cpu).unwrap())
             .unwrap();
         assert_eq!(value.to_vec1::<f32>().unwrap(), net.forward_one(&pair).unwrap());
-        let per_robot = Critic::PerRobot.network(&[8], &mut rng).unwrap();
+        let per_robot = CriticKind::PerRobot.network(&[8], &mut rng).unwrap();
         assert_eq!(per_robot.dims(), &[OBS_DIM, 8, 9]);
     }
 }

@@ -161,7 +161,7 @@ fn a_snapped_run_learns_from_the_roles_it_played() {
 #[test]
 fn a_per_robot_critic_run_learns_resumes_its_critic_and_is_reproducible() {
     let dir = std::env::temp_dir().join(format!("coach-ddpg-per-robot-{}", std::process::id()));
-    let per_robot = DdpgConfig { critic: Critic::PerRobot, snap_actions: true, ..short_config() };
+    let per_robot = DdpgConfig { critic: CriticKind::PerRobot, snap_actions: true, ..short_config() };
     let (run, last) = short_run(&dir, "per-robot", &per_robot);
     assert!(run.gradient_steps > 0 && last["loss"].as_f64().unwrap() > 0.0, "{last}");
     assert!(last["actor_loss"].as_f64().unwrap() != 0.0, "the actor learns through the role values: {last}");
@@ -170,7 +170,7 @@ fn a_per_robot_critic_run_learns_resumes_its_critic_and_is_reproducible() {
     let paths = RunPaths::for_model(&dir.join("per-robot").join("ddpg.onnx"));
     let joint = DdpgConfig { snap_actions: true, ..short_config() };
     let err = load_checkpoint(&paths.checkpoint, &joint, &build_nets(&joint).unwrap()).unwrap_err().to_string();
-    assert!(err.contains("critic"), "{err}");
+    assert!(err.contains("critic differs"), "{err}");
     let resumed = build_nets(&per_robot).unwrap();
     assert_eq!(load_checkpoint(&paths.checkpoint, &per_robot, &resumed).unwrap().episode, 2);
     std::fs::remove_dir_all(&dir).ok();
