@@ -10,7 +10,7 @@
 //! the same coach-core evaluator.
 
 use candle_core::{Device, Tensor};
-use coach_core::formation::{FORMATION_COUNT, Formation};
+use coach_core::formation::{FORMATION_COUNT, Formation, Role};
 use coach_core::world::ROBOTS_PER_TEAM;
 use serde::{Deserialize, Serialize};
 
@@ -34,11 +34,15 @@ pub enum ActionValues {
     PerRobot,
 }
 
-/// The per-robot outputs a formation's value sums: robot `i`'s role value is output
-/// `3·i + role`.
+/// The per-robot output that holds `robot`'s value of `role`: `3·robot + role.digit()`.
+pub fn role_output(robot: usize, role: Role) -> usize {
+    robot * ROLES + usize::from(role.digit())
+}
+
+/// The per-robot outputs a formation's value sums, one a robot.
 fn role_outputs(formation: Formation) -> [usize; ROBOTS_PER_TEAM] {
     let roles = formation.roles();
-    core::array::from_fn(|robot| robot * ROLES + usize::from(roles[robot].digit()))
+    core::array::from_fn(|robot| role_output(robot, roles[robot]))
 }
 
 /// The 9 × 27 map from per-robot role values to formation values: column `f` has a 1 in each

@@ -19,12 +19,9 @@ use serde::{Deserialize, Serialize};
 
 use super::ACTION_DIM;
 use crate::model::spec::Activation;
-use crate::train::action_values::PER_ROBOT_OUTPUTS;
+use crate::train::action_values::{PER_ROBOT_OUTPUTS, role_output};
 use crate::train::error::Result;
 use crate::train::net::TrainableMlp;
-
-/// Outputs a per-robot critic gives each robot, in `Role::digit` order.
-const ROLES: usize = PER_ROBOT_OUTPUTS / ROBOTS_PER_TEAM;
 
 /// How the critic values an (observation, action) pair.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -33,8 +30,9 @@ pub enum CriticKind {
     /// One value of the observation and the three outputs together (the paper's).
     #[default]
     Joint,
-    /// Robot `i`'s value of role `r` is output `3·i + r.digit()` of a network of the observation;
-    /// an action's value is the sum of its robots', each interpolated between role middles.
+    /// Robot `i`'s value of role `r` is output `3·i + r.digit()` of a network of the observation,
+    /// the per-robot DDQN's layout; an action's value is the sum of its robots', each interpolated
+    /// between role middles.
     PerRobot,
 }
 
@@ -72,7 +70,7 @@ fn per_robot_value(role_values: &Tensor, actions: &Tensor) -> Result<Tensor> {
     let attacker_side = 1.0 / (defender_centre - centre(Role::Attacker));
     let mut per_robot = Vec::with_capacity(ROBOTS_PER_TEAM);
     for robot in 0..ROBOTS_PER_TEAM {
-        let role = |r: Role| role_values.narrow(1, robot * ROLES + usize::from(r.digit()), 1);
+        let role = |r: Role| role_values.narrow(1, role_output(robot, r), 1);
         let (attacker, defender, keeper) = (role(Role::Attacker)?, role(Role::Defender)?, role(Role::Goalkeeper)?);
         let output = actions.narrow(1, robot, 1)?;
         let toward_keeper = output.affine(keeper_side, -defender_centre * keeper_side)?.relu()?;
