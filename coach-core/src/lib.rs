@@ -10,6 +10,7 @@
 //! | geometry | [`field`] | the Division B field, the team-relative frame |
 //! | robots | [`robot`] | the differential-drive model, wheel speeds |
 //! | vision | [`world`] | raw frames validated into a world state |
+//! | vision | [`vision_hold`] | short gaps in vision bridged by the last sightings |
 //! | memory | [`stack`] | the fixed-size frame stack |
 //! | input | [`observation`] | per-frame features and the stacked policy input |
 //! | output | [`formation`] | roles, formations, the 27 actions |
@@ -50,6 +51,7 @@ pub mod rules;
 pub mod side_witness;
 pub mod skills;
 pub mod stack;
+pub mod vision_hold;
 pub mod wire;
 pub mod world;
 

@@ -108,3 +108,31 @@ fn a_physics_file_sets_the_match_physics_and_a_bad_one_is_refused() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn vision_dropout_changes_the_match_and_what_cannot_be_played_is_refused() {
+    let digest = |extra: &[&str]| {
+        let mut args = vec!["play", "--half-secs", "10", "--seed", "3", "--json", "--yellow", "balanced"];
+        args.extend(extra);
+        let out = coach(&args);
+        assert!(out.status.success(), "{extra:?}: {}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+        v["digest"].as_str().expect("a digest").to_owned()
+    };
+    let whole = digest(&[]);
+    assert_eq!(digest(&["--vision-hold-ms", "0"]), whole, "with nothing missing the hold changes nothing");
+    let gaps = digest(&["--vision-dropout", "0.1"]);
+    assert_ne!(gaps, whole);
+    assert_eq!(digest(&["--vision-dropout", "0.1", "--vision-gap-frames", "3"]), gaps, "gaps of 3 frames by default");
+    assert_ne!(digest(&["--vision-dropout", "0.1", "--vision-hold-ms", "0"]), gaps, "unbridged gaps stop the teams");
+    for (args, says) in [
+        (&["--vision-dropout", "0.95"][..], "outside 0..=0.9"),
+        (&["--vision-dropout", "0.1", "--vision-gap-frames", "0.5"][..], "at least 1 frame"),
+        (&["--vision-hold-ms", "0", "--record", "never.rec"][..], "cannot be used with"),
+    ] {
+        let out = coach(&[&["play", "--half-secs", "1"][..], args].concat());
+        assert!(!out.status.success(), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(says), "{args:?}: {err}");
+    }
+}

@@ -325,6 +325,21 @@ fn malformed_datagrams_are_skipped_and_counted() {
     assert_eq!(stats.frames, u64::from(frames_before) - 2 + 1, "only good frames became commands: {stats:?}");
 }
 
+#[test]
+fn a_frame_without_the_ball_is_played_on_the_ball_last_seen() {
+    let mut h = Harness::start();
+    h.play_until_moving();
+    let mut covered = h.next_frame();
+    covered.frame.as_mut().unwrap().ball = None;
+    h.send_vision(&covered.encode_to_vec());
+    assert!(moving(&h.recv_command()), "the ball of the frame before stands in for the covered one");
+    h.send_frame();
+    assert!(moving(&h.recv_command()));
+    let (stats, _) = h.finish();
+    assert_eq!(stats.held_frames, 1);
+    assert_eq!(stats.skipped.total(), 0, "{:?}", stats.skipped);
+}
+
 /// Regression (hardening issue, defect 2): the vision decoder took a datagram's step before
 /// coach-core validated the frame, so one refused frame stamped 4.9 s ahead made every genuine
 /// frame after it look stale, and the robots stood still for up to 5 s. Steps are now taken only

@@ -1,7 +1,8 @@
 //! Timing the coach tick and inference on recorded match play.
 //!
 //! [`measure_ticks`] replays a [`RecordedPlay`] through a coach and times, with [`Instant`], what
-//! one vision frame costs on the way to the robots: [`World::from_raw`] on the raw frame, the
+//! one vision frame costs on the way to the robots: the vision hold and [`World::from_raw`] on the
+//! raw frame ([`VisionHold::world`]), the
 //! coach's tick (decision ticks included, as they come), and the radio frame's encoding. It
 //! counts the heap allocations the calling thread makes over the timed loop. The latencies go into a buffer reserved before
 //! the loop, so the measurement itself allocates nothing. [`measure_inference`] times a policy's
@@ -13,6 +14,7 @@ use std::time::{Duration, Instant};
 use coach_core::coach::{Coach, TickOutput};
 use coach_core::observation::{MatchInfo, Observation};
 use coach_core::policy::Policy;
+use coach_core::vision_hold::VisionHold;
 use coach_core::wire::{CommandFrame, MAX_FRAME_LEN, WireMessage};
 use coach_core::world::{World, WorldError};
 use serde::Serialize;
@@ -88,9 +90,16 @@ impl Ticker for Team {
     }
 }
 
-/// One frame on the deployed path: validate the raw frame, tick, encode the radio frame.
-fn deployed_tick<T: Ticker>(coach: &mut T, frame: &super::record::RecordedFrame, now_us: u64, seq: u16) -> bool {
-    let world = World::from_raw(black_box(&frame.raw), frame.color, frame.side);
+/// One frame on the deployed path: validate the raw frame through the hold, tick, encode the
+/// radio frame.
+fn deployed_tick<T: Ticker>(
+    coach: &mut T,
+    hold: &mut VisionHold,
+    frame: &super::record::RecordedFrame,
+    now_us: u64,
+    seq: u16,
+) -> bool {
+    let world = hold.world(now_us, black_box(&frame.raw), frame.color, frame.side).map(|held| held.world);
     let out = coach.tick(now_us, world.as_ref().map_err(|e| *e), &frame.info);
     let mut radio = [0u8; MAX_FRAME_LEN];
     let encoded = CommandFrame::from_wheel_speeds(seq, &out.wheels, 0).encode(&mut radio);
@@ -98,15 +107,16 @@ fn deployed_tick<T: Ticker>(coach: &mut T, frame: &super::record::RecordedFrame,
     out.decided
 }
 
-/// Replays `recording` through `coach` and times every frame's [`World::from_raw`], tick and
-/// radio encoding together.
+/// Replays `recording` through `coach` and times every frame's vision hold and
+/// [`World::from_raw`], tick and radio encoding together.
 ///
 /// The first [`TICK_WARMUP_FRAMES`] frames are replayed untimed first (the clock then runs on,
 /// so time never goes back); the coach is reset at every track start, outside the timing.
 pub fn measure_ticks<T: Ticker>(coach: &mut T, recording: &RecordedPlay) -> TickStats {
     let frames = recording.frames();
+    let mut hold = VisionHold::default();
     for (seq, frame) in (0u16..).zip(frames.iter().take(TICK_WARMUP_FRAMES)) {
-        black_box(deployed_tick(coach, frame, frame.now_us, seq));
+        black_box(deployed_tick(coach, &mut hold, frame, frame.now_us, seq));
     }
     let offset = recording.duration_us();
     let mut latencies: Vec<Duration> = Vec::with_capacity(frames.len());
@@ -117,9 +127,10 @@ pub fn measure_ticks<T: Ticker>(coach: &mut T, recording: &RecordedPlay) -> Tick
     for (seq, frame) in (0..=u16::MAX).cycle().zip(frames) {
         if frame.first_of_track {
             coach.reset();
+            hold.clear();
         }
         let start = Instant::now();
-        let decided = deployed_tick(coach, frame, frame.now_us + offset, seq);
+        let decided = deployed_tick(coach, &mut hold, frame, frame.now_us + offset, seq);
         let elapsed = start.elapsed();
         if decided {
             decisions += 1;

@@ -3,7 +3,8 @@
 //!
 //! - `coach bench tick [--model PATH] [--frames N] [--json]` records N frames (default 100 000)
 //!   of simulated matches ([`record()`]) and replays them, each frame as `coach run` handles it
-//!   ([`World::from_raw`](coach_core::world::World::from_raw), the coach loop's tick, the radio
+//!   (the vision hold and [`World::from_raw`](coach_core::world::World::from_raw), the coach
+//!   loop's tick, the radio
 //!   frame's encoding), twice: on the deployed path, the [`Team`] `coach run` plays (coach-core's
 //!   coach loop over the compiled blob, checked once when loaded), and on the tract path,
 //!   `Coach<TractPolicy>`. It reports each path's per-tick latency (p50, p99, max; decision

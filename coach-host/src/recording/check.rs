@@ -3,8 +3,9 @@
 //!
 //! The check depends on no physics: each team's coach loop ([`Team`]) is rebuilt from the
 //! header's team spec, and frame by frame is given exactly what the recording says it was given
-//! (the frame's time, the raw vision frame, validated by coach-core for its colour and side, and
-//! the score and clock). A frame whose vision coach-core refuses is given to the loop as refused,
+//! (the frame's time, the raw vision frame, validated by coach-core for its colour and side
+//! through a vision hold of its own that has seen the frames before, and the score and clock). A
+//! frame whose vision coach-core refuses is given to the loop as refused,
 //! which stops the team, as in the simulator. Learned teams must use the same model file bytes as
 //! when recorded. A simulated match starts its teams over after the frame the referee called half
 //! time in; the replay does the same.
@@ -26,7 +27,8 @@ use std::io::Read;
 use std::path::Path;
 
 use coach_core::robot::WheelSpeeds;
-use coach_core::world::{ROBOTS_PER_TEAM, TeamColor, World};
+use coach_core::vision_hold::VisionHold;
+use coach_core::world::{ROBOTS_PER_TEAM, TeamColor};
 
 use super::RecordingError;
 use super::format::{Clock, FrameRecord, ModelFingerprint, TeamRecord};
@@ -196,6 +198,8 @@ pub enum CheckOutcome {
 struct Replayer {
     color: TeamColor,
     team: Team,
+    /// The vision hold, fed the recorded frames as the recording team's was.
+    hold: VisionHold,
     seq: u16,
     /// The coach's own commands of a held live frame, as bits, from its event.
     held: Option<[[u32; 2]; ROBOTS_PER_TEAM]>,
@@ -209,7 +213,7 @@ impl Replayer {
     /// The answer to one frame; for a held live frame, checks the coach's own commands first.
     fn answer(&mut self, frame: &FrameRecord, recorded: &TeamRecord) -> Result<TeamOutput, (String, String, String)> {
         let info = recorded.info.into();
-        let world = World::from_raw(&frame.raw, self.color, recorded.side);
+        let world = self.hold.world(frame.time_us, &frame.raw, self.color, recorded.side).map(|held| held.world);
         let tick = self.team.tick(frame.time_us, world.as_ref().map_err(|e| *e), &info);
         let mut out = TeamOutput::from(tick);
         if let Some(held) = self.held.take() {
@@ -289,7 +293,7 @@ fn rebuild(recording: &Recording<impl Read>) -> Result<Vec<Replayer>, CheckError
                 return Err(CheckError::ModelChanged { color, spec: team.spec.clone(), recorded, now });
             }
         }
-        replayers.push(Replayer { color, team: spec.build(), seq: 0, held: None });
+        replayers.push(Replayer { color, team: spec.build(), hold: VisionHold::default(), seq: 0, held: None });
     }
     Ok(replayers)
 }

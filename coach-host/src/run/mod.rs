@@ -142,13 +142,14 @@ pub fn command(args: &RunArgs) -> Result<()> {
         eprintln!("recorded {} records ({} bytes) to {}", status.records, status.bytes, path.display());
     }
     eprintln!(
-        "coach run: {} frames, {} skipped, {} referee calls, {} placements, {} vision losses, {} changes of side shown by the referee",
+        "coach run: {} frames, {} skipped, {} referee calls, {} placements, {} vision losses, {} changes of side shown by the referee, {} frames with a missing ball or robot stood in for",
         stats.frames,
         stats.skipped.total(),
         stats.referee_calls,
         stats.placements,
         stats.vision_losses,
-        stats.side_changes
+        stats.side_changes,
+        stats.held_frames
     );
     if let Some(viewer) = viewer.as_mut() {
         viewer.finish();

@@ -6,7 +6,9 @@
 //! speeds, the physics advances one frame, and the referee judges the result. A restart places
 //! both teams with coach-core's placements; a new half starts both coach loops over, as
 //! `coach run` does at the referee's second-half call. Vision
-//! carries seeded Gaussian noise, as a camera does, so matches with different seeds differ. The
+//! carries seeded Gaussian noise, as a camera does, so matches with different seeds differ, and
+//! may lose objects for a few frames ([`Dropout`]); the teams see it through coach-core's
+//! [`VisionHold`], as `coach run` does. The
 //! whole trajectory is folded into a 64-bit FNV-1a digest: the same seed and the same binary give
 //! the same digest.
 
@@ -17,12 +19,14 @@ use coach_core::formation::Formation;
 use coach_core::observation::MatchInfo;
 use coach_core::placement::Situation;
 use coach_core::robot::WheelSpeeds;
+use coach_core::vision_hold::{HOLD_US, VisionHold};
 use coach_core::world::{ROBOTS_PER_TEAM, RawBall, RawFrame, RawRobot, TeamColor, World, WorldError};
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use rand_pcg::Pcg64Mcg;
 use serde::Serialize;
 
+use super::dropout::{Dropout, DropoutState};
 use super::judging::{self, color_index};
 use super::physics::{NUM_ROBOTS, Physics, PhysicsConfig};
 use super::realism::{Realism, RealismTracker};
@@ -42,6 +46,11 @@ pub struct MatchConfig {
     pub vision_position_sd: f32,
     /// Standard deviation of the vision noise on headings, radians.
     pub vision_heading_sd: f32,
+    /// Objects missing from vision frames (off by default).
+    pub vision_dropout: Dropout,
+    /// How long the teams' vision hold stands in for a missing object, microseconds (coach-core's
+    /// [`HOLD_US`], as `coach run`; 0 for none).
+    pub vision_hold_us: u64,
 }
 
 impl Default for MatchConfig {
@@ -52,6 +61,8 @@ impl Default for MatchConfig {
             seed: 0,
             vision_position_sd: 0.002,
             vision_heading_sd: 0.01,
+            vision_dropout: Dropout::OFF,
+            vision_hold_us: HOLD_US,
         }
     }
 }
@@ -151,7 +162,8 @@ pub struct TeamFrameView {
 pub struct FrameView<'a> {
     /// Number of the frame, from 0.
     pub frame: u64,
-    /// The vision frame (absolute frame) both teams were given.
+    /// The vision frame (absolute frame) as the camera gave it; the teams saw it through their
+    /// vision hold, which stands in for what it lacks.
     pub raw: &'a RawFrame,
     /// Yellow, then blue.
     pub teams: [TeamFrameView; 2],
@@ -170,6 +182,10 @@ pub struct Match {
     formation_frames: [[u32; 27]; 2],
     started: Instant,
     last_raw: RawFrame,
+    /// `last_raw` with the hold's stand-ins, when it lacks something the hold has.
+    given: Option<RawFrame>,
+    hold: VisionHold,
+    dropout: DropoutState,
     rng: Pcg64Mcg,
     realism: RealismTracker,
 }
@@ -196,6 +212,9 @@ impl Match {
             formation_frames: [[0; 27]; 2],
             started: Instant::now(),
             last_raw: RawFrame::default(),
+            given: None,
+            hold: VisionHold::new(config.vision_hold_us),
+            dropout: DropoutState::default(),
             rng: Pcg64Mcg::seed_from_u64(config.seed),
             realism: RealismTracker::default(),
         };
@@ -204,6 +223,7 @@ impl Match {
         }
         m.apply(Restart { kicker: Some(TeamColor::Yellow), situation: Situation::KickOff }, true);
         m.last_raw = m.vision();
+        m.fill_gaps();
         m
     }
 
@@ -216,8 +236,8 @@ impl Match {
         judging::place_for_restart(&mut self.physics, &mut self.referee, restart, formations, offset);
     }
 
-    /// The physics state as a vision system would report it: absolute frame, every robot seen,
-    /// positions and headings with the configured noise.
+    /// The physics state as a vision system would report it: absolute frame, positions and
+    /// headings with the configured noise, the objects the dropout lost left out.
     fn vision(&mut self) -> RawFrame {
         let position = Normal::new(0.0, self.config.vision_position_sd.max(0.0)).ok();
         let heading = Normal::new(0.0, self.config.vision_heading_sd.max(0.0)).ok();
@@ -240,10 +260,28 @@ impl Match {
             // At most six robots in capacity-eight lists.
             let _ = team.push(robot);
         }
+        if !self.config.vision_dropout.is_off() {
+            let missing = self.dropout.next(&self.config.vision_dropout, &mut self.rng);
+            let [ball_missing, robots_missing @ ..] = missing;
+            if ball_missing {
+                raw.ball = None;
+            }
+            for (slot, _) in robots_missing.iter().enumerate().filter(|(_, m)| **m) {
+                let (team, id) =
+                    (if slot < ROBOTS_PER_TEAM { &mut raw.yellow } else { &mut raw.blue }, slot % ROBOTS_PER_TEAM);
+                team.retain(|r| r.id as usize != id);
+            }
+        }
         raw
     }
 
-    /// The last vision frame (absolute frame).
+    /// The frame the teams are given for `last_raw`: the hold's stand-ins put in.
+    fn fill_gaps(&mut self) {
+        let now_us = frame_time_us(self.frames, self.config.referee.frame_dt);
+        self.given = self.hold.fill(now_us, &self.last_raw).map(|f| f.frame);
+    }
+
+    /// The last vision frame (absolute frame), as the camera gave it.
     pub fn raw_frame(&self) -> &RawFrame {
         &self.last_raw
     }
@@ -267,19 +305,21 @@ impl Match {
         }
     }
 
-    /// The world as `color` sees it this frame, or `None` if vision would be refused.
+    /// The world as `color` sees it this frame (through the vision hold), or `None` if vision
+    /// would be refused.
     pub fn world(&self, color: TeamColor) -> Option<World> {
         self.validated(color).ok()
     }
 
     fn validated(&self, color: TeamColor) -> Result<World, WorldError> {
-        World::from_raw(&self.last_raw, color, self.referee.side(color))
+        World::from_raw(self.given.as_ref().unwrap_or(&self.last_raw), color, self.referee.side(color))
     }
 
     /// Rearranges the field by hand (tests and scripted situations), then refreshes vision.
     pub fn arrange(&mut self, place: impl FnOnce(&mut Physics)) {
         place(&mut self.physics);
         self.last_raw = self.vision();
+        self.fill_gaps();
     }
 
     /// A team.
@@ -324,6 +364,9 @@ impl Match {
             commands[c * ROBOTS_PER_TEAM..(c + 1) * ROBOTS_PER_TEAM].copy_from_slice(&out.wheels);
             view.output = out;
         }
+        if teams.iter().any(|t| t.controlled) {
+            self.hold.remember(now_us, &self.last_raw);
+        }
         let events_before = self.referee.events().len();
         let half_before = self.referee.half();
         let restart =
@@ -341,6 +384,7 @@ impl Match {
         }
         let next = self.vision();
         let seen = std::mem::replace(&mut self.last_raw, next);
+        self.fill_gaps();
         self.fold_digest();
         let events = self.referee.events().get(events_before..).unwrap_or_default();
         observe(&FrameView { frame: self.frames - 1, raw: &seen, teams, events });

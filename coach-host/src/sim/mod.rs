@@ -2,6 +2,7 @@
 //! referee, and the match loop that runs two team controllers through coach-core's pipeline.
 
 pub mod area_play;
+pub mod dropout;
 pub mod game;
 pub mod judging;
 pub mod physics;

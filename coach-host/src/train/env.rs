@@ -26,6 +26,7 @@ use coach_core::world::TeamColor;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::sim::dropout::Dropout;
 use crate::sim::game::{Match, MatchConfig};
 use crate::sim::referee::RefereeConfig;
 use crate::team::{Team, TeamSpec};
@@ -54,6 +55,10 @@ pub struct EnvConfig {
     pub reward: RewardWeights,
     /// Standard deviation of the simulated vision noise on positions, metres.
     pub vision_position_sd: f32,
+    /// Objects missing from the simulated vision frames (off when absent), which every team
+    /// sees through coach-core's vision hold, as `coach run` does.
+    #[serde(default, skip_serializing_if = "Dropout::is_off")]
+    pub vision_dropout: Dropout,
 }
 
 impl Default for EnvConfig {
@@ -64,6 +69,7 @@ impl Default for EnvConfig {
             decision_frames: 60,
             reward: RewardWeights::default(),
             vision_position_sd: MatchConfig::default().vision_position_sd,
+            vision_dropout: Dropout::OFF,
         }
     }
 }
@@ -79,12 +85,14 @@ impl EpisodeLength {
 }
 
 impl EnvConfig {
-    /// Refuses what a trained model could not be deployed with. Every team, `coach run`
+    /// Refuses a vision dropout that cannot be played ([`Dropout::check`]), and what a trained
+    /// model could not be deployed with. Every team, `coach run`
     /// included, plays coach-core's coach loop at its default decision interval
     /// ([`DECISION_INTERVAL`](coach_core::coach::DECISION_INTERVAL) frames), and a model does
     /// not carry another: one trained at a different interval would be played at one it never
     /// saw.
     pub fn check_deployable(&self) -> Result<(), String> {
+        self.vision_dropout.check()?;
         let deployed = coach_core::coach::DECISION_INTERVAL;
         if self.decision_frames as usize == deployed {
             Ok(())
@@ -102,6 +110,7 @@ impl EnvConfig {
             seed,
             referee: RefereeConfig { half_secs: self.half_secs, ..RefereeConfig::default() },
             vision_position_sd: self.vision_position_sd,
+            vision_dropout: self.vision_dropout,
             ..MatchConfig::default()
         };
         (match_config, CoachConfig { decision_interval: self.decision_frames, ..CoachConfig::default() })

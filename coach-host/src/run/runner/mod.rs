@@ -44,6 +44,7 @@ use std::time::{Duration, Instant};
 
 use coach_core::field::Side;
 use coach_core::side_witness::SideWitness;
+use coach_core::vision_hold::VisionHold;
 use coach_core::world::TeamColor;
 use tracing::info;
 
@@ -126,6 +127,8 @@ pub struct RunStats {
     pub placements: u64,
     /// Changes of side the referee's ball placements showed.
     pub side_changes: u64,
+    /// Frames that became commands with a missing ball or robot stood in for by the vision hold.
+    pub held_frames: u64,
 }
 /// Why the loop could not start or went on no longer.
 #[derive(Debug, thiserror::Error)]
@@ -165,6 +168,8 @@ pub struct Runner {
     frame: VisionFrame,
     side: Side,
     side_witness: SideWitness,
+    /// Stands in for a ball or robot missing from a frame, for a few frames.
+    hold: VisionHold,
     /// Whether the half the referee last named is one played on the other sides than the first.
     half_swapped: bool,
     play: PlayState,
@@ -209,6 +214,7 @@ impl Runner {
         Ok(Runner {
             side: settings.first_half_side,
             side_witness: SideWitness::new(),
+            hold: VisionHold::default(),
             half_swapped: false,
             clock: super::match_clock::MatchClock::new(settings.team, settings.half_secs),
             settings,

@@ -28,8 +28,8 @@ impl Runner {
         for sink in &mut self.sinks {
             sink.side_changed(&change);
         }
-        match World::from_raw(&self.frame.raw, self.settings.team, self.side) {
-            Ok(world) => Some(world),
+        match self.hold.world(now_us, &self.frame.raw, self.settings.team, self.side) {
+            Ok(held) => Some(held.world),
             Err(e) => {
                 debug!(error = %e, "vision frame refused on the side shown");
                 self.stats.skipped.invalid += 1;

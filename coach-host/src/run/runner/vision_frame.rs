@@ -1,4 +1,5 @@
-//! A vision datagram becomes commands: decoded and validated into coach-core's `World`, the side
+//! A vision datagram becomes commands: decoded and validated into coach-core's `World` (a ball or
+//! robot missing for a few frames stood in for by coach-core's vision hold), the side
 //! the referee's ball placement shows followed, the coach ticked, the commands sent at once, and
 //! the frame handed to every sink.
 
@@ -6,7 +7,7 @@ use std::time::Instant;
 
 use coach_core::observation::MatchInfo;
 use coach_core::robot::WheelSpeeds;
-use coach_core::world::{ROBOTS_PER_TEAM, TeamColor, World};
+use coach_core::world::{ROBOTS_PER_TEAM, TeamColor};
 use tracing::{debug, info};
 
 use super::super::frame_sink::LoopFrame;
@@ -38,8 +39,12 @@ impl Runner {
             self.stats.skipped.count(skip);
             return;
         }
-        let world = match World::from_raw(&self.frame.raw, self.settings.team, self.side) {
-            Ok(w) => w,
+        let now_us = self.now_us(received);
+        let world = match self.hold.world(now_us, &self.frame.raw, self.settings.team, self.side) {
+            Ok(held) => {
+                self.stats.held_frames += u64::from(held.stood_in > 0);
+                held.world
+            }
             Err(e) => {
                 debug!(error = %e, "vision frame refused");
                 self.stats.skipped.invalid += 1;
@@ -48,7 +53,6 @@ impl Runner {
         };
         self.decoder.accept(self.frame.step);
         let ball = self.frame.raw.ball.map(|b| coach_core::field::Vec2::new(b.x, b.y));
-        let now_us = self.now_us(received);
         let world = match self.side_witness.frame(ball).filter(|_| self.settings.side_from_referee) {
             Some(shown) if shown.side != self.side => match self.follow_side_shown(shown, now_us) {
                 Some(world) => world,
