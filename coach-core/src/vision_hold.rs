@@ -12,9 +12,15 @@
 //! is unseen, as before.
 //!
 //! A stand-in moves on in a straight line at its last velocity (a robot turns on at its last turn
-//! rate), and stays inside the walls: the field with its goals. The hold works on absolute
-//! coordinates, so a change of side does not touch it, and it is the same for both teams. With
-//! nothing missing it changes nothing and copies nothing. No function here panics.
+//! rate), and stays inside the walls: the field with its goals. The hold knows nothing of
+//! restarts: for up to the hold after the referee moves the ball, a covered ball is stood in for
+//! where it was going. It works on absolute coordinates, so a change of side does not touch it,
+//! and it is the same for both teams. With nothing missing it changes nothing and copies nothing.
+//! No function here panics.
+//!
+//! The coach's own vision timeout counts from the last frame that became commands, held ones
+//! included, so after the last real sighting of the ball the robots may run on it for up to the
+//! hold and then the timeout: 200 ms with the defaults.
 //!
 //! ```
 //! use coach_core::field::Side;
@@ -33,8 +39,8 @@
 use crate::field::{GOAL_DEPTH, HALF_LENGTH, HALF_WIDTH, Side};
 use crate::world::{ROBOTS_PER_TEAM, RawBall, RawFrame, RawRobot, TeamColor, World, WorldError};
 
-/// The default hold, microseconds: the coach's vision timeout
-/// ([`VISION_TIMEOUT_US`](crate::coach::VISION_TIMEOUT_US)), six frames at 60 Hz.
+/// The default hold, microseconds: six frames at 60 Hz, the coach's vision timeout (the coach
+/// module checks the two agree).
 pub const HOLD_US: u64 = 100_000;
 
 const COLORS: [TeamColor; 2] = [TeamColor::Yellow, TeamColor::Blue];
@@ -44,6 +50,12 @@ const COLORS: [TeamColor; 2] = [TeamColor::Yellow, TeamColor::Blue];
 struct Sighting<T> {
     at_us: u64,
     seen: T,
+}
+
+/// A sighting within the hold and how old it is.
+struct Aged<T> {
+    seen: T,
+    age_secs: f32,
 }
 
 /// The last sightings of the ball and of robots 0..3 of each colour.
@@ -102,7 +114,7 @@ impl VisionHold {
             && let Some(ball) = self.fresh(self.ball.as_ref(), now_us)
         {
             let f = copy_of(&mut filled, raw);
-            f.frame.ball = Some(ball_moved_on(ball));
+            f.frame.ball = Some(ball_moved_on(ball.seen, ball.age_secs));
             f.stood_in += 1;
         }
         for (color, sightings) in COLORS.into_iter().zip(&self.robots) {
@@ -118,7 +130,7 @@ impl VisionHold {
                     };
                     // A full list holds an id outside 0..3, and the frame is refused whatever
                     // is put in.
-                    if team.push(robot_moved_on(robot)).is_ok() {
+                    if team.push(robot_moved_on(robot.seen, robot.age_secs)).is_ok() {
                         f.stood_in += 1;
                     }
                 }
@@ -157,11 +169,11 @@ impl VisionHold {
         Ok(HeldWorld { world, stood_in })
     }
 
-    /// The sighting moved on to `now_us`, if it is within the hold.
-    fn fresh<T: Copy>(&self, sighting: Option<&Sighting<T>>, now_us: u64) -> Option<(T, f32)> {
+    /// The sighting and its age at `now_us`, if it is within the hold.
+    fn fresh<T: Copy>(&self, sighting: Option<&Sighting<T>>, now_us: u64) -> Option<Aged<T>> {
         let s = sighting?;
         let age_us = now_us.saturating_sub(s.at_us);
-        (age_us <= self.hold_us && self.hold_us > 0).then_some((s.seen, age_us as f32 * 1e-6))
+        (age_us <= self.hold_us && self.hold_us > 0).then_some(Aged { seen: s.seen, age_secs: age_us as f32 * 1e-6 })
     }
 }
 
@@ -175,12 +187,12 @@ fn inside_walls(x: f32, y: f32) -> (f32, f32) {
     (x.clamp(-(HALF_LENGTH + GOAL_DEPTH), HALF_LENGTH + GOAL_DEPTH), y.clamp(-HALF_WIDTH, HALF_WIDTH))
 }
 
-fn ball_moved_on((ball, dt): (RawBall, f32)) -> RawBall {
+fn ball_moved_on(ball: RawBall, dt: f32) -> RawBall {
     let (x, y) = inside_walls(ball.x + ball.vx * dt, ball.y + ball.vy * dt);
     RawBall { x, y, ..ball }
 }
 
-fn robot_moved_on((robot, dt): (RawRobot, f32)) -> RawRobot {
+fn robot_moved_on(robot: RawRobot, dt: f32) -> RawRobot {
     let (x, y) = inside_walls(robot.x + robot.vx * dt, robot.y + robot.vy * dt);
     RawRobot { x, y, orientation: robot.orientation + robot.vorientation * dt, ..robot }
 }

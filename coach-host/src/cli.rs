@@ -107,8 +107,8 @@ struct PlayArgs {
     #[arg(long, default_value_t = 3.0, value_name = "FRAMES")]
     vision_gap_frames: f32,
     /// Longest gap the teams' vision hold bridges, ms (0: none). A recording replays with
-    /// coach-core's hold, so not with --record.
-    #[arg(long, default_value_t = coach_core::vision_hold::HOLD_US / 1000, conflicts_with = "record")]
+    /// coach-core's hold, so --record takes only that one.
+    #[arg(long, default_value_t = coach_core::vision_hold::HOLD_US / 1000)]
     vision_hold_ms: u64,
     #[command(flatten)]
     view: crate::view::LiveArgs,

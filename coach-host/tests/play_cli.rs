@@ -128,7 +128,7 @@ fn vision_dropout_changes_the_match_and_what_cannot_be_played_is_refused() {
     for (args, says) in [
         (&["--vision-dropout", "0.95"][..], "outside 0..=0.9"),
         (&["--vision-dropout", "0.1", "--vision-gap-frames", "0.5"][..], "at least 1 frame"),
-        (&["--vision-hold-ms", "0", "--record", "never.rec"][..], "cannot be used with"),
+        (&["--vision-hold-ms", "0", "--record", "never.rec"][..], "cannot be recorded"),
     ] {
         let out = coach(&[&["play", "--half-secs", "1"][..], args].concat());
         assert!(!out.status.success(), "{args:?}");

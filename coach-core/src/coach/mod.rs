@@ -49,6 +49,8 @@ pub const VISION_TIMEOUT_US: u64 = 100_000;
 pub const DECISION_INTERVAL: usize = 60;
 
 const _: () = assert!(DECISION_INTERVAL <= u32::MAX as usize);
+// Nothing older than the timeout is believed: the vision hold's stand-ins included.
+const _: () = assert!(crate::vision_hold::HOLD_US == VISION_TIMEOUT_US);
 
 /// How a coach paces its decisions and guards against lost vision.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]

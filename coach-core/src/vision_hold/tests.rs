@@ -1,5 +1,8 @@
+extern crate std;
+
 use super::*;
 use proptest::prelude::*;
+use std::vec::Vec;
 
 const MS: u64 = 1_000;
 
@@ -176,6 +179,70 @@ proptest! {
                 prop_assert_eq!(held.map(|h| h.world), World::from_raw(&raw, TeamColor::Blue, Side::Right));
             } else if let Ok(h) = held {
                 prop_assert!(h.stood_in > 0 && h.world.ball.pos.iter().all(|x| x.is_finite()));
+            }
+        }
+    }
+}
+
+type RobotDraw = (u32, f32, f32, f32);
+
+/// Robot detections of one colour, on the field: ids 0..4 (3 is refused), positions, headings.
+fn in_field_robots() -> impl Strategy<Value = Vec<RobotDraw>> {
+    proptest::collection::vec((0u32..4, -0.8f32..0.8, -0.7f32..0.7, -4.0f32..4.0), 0..4)
+}
+
+proptest! {
+    #[test]
+    fn stand_ins_are_exactly_the_missing_objects_seen_within_the_hold(
+        frames in proptest::collection::vec((
+            proptest::option::of((-0.8f32..0.8, -0.7f32..0.7, -3.0f32..3.0, -3.0f32..3.0)),
+            in_field_robots(),
+            in_field_robots(),
+            0u64..60_000,
+        ), 1..16),
+    ) {
+        let mut hold = VisionHold::default();
+        let (mut now, mut ball_seen, mut robots_seen) = (0u64, None::<u64>, [[None::<u64>; 3]; 2]);
+        let fresh = |seen: Option<u64>, now: u64| seen.is_some_and(|t| now - t <= HOLD_US);
+        for (ball, yellow_robots, blue_robots, step) in frames {
+            now += step;
+            let mut raw = RawFrame { ball: ball.map(|(x, y, vx, vy)| RawBall { x, y, vx, vy }), ..RawFrame::default() };
+            for (team, draws) in [(&mut raw.yellow, &yellow_robots), (&mut raw.blue, &blue_robots)] {
+                for &(id, x, y, orientation) in draws {
+                    team.push(RawRobot { id, x, y, orientation, vx: 0.5, vy: -0.5, vorientation: 1.0 }).unwrap();
+                }
+            }
+            let has = |c: usize, id: u32| [&raw.yellow, &raw.blue][c].iter().any(|r| r.id == id);
+            let mut expected = u8::from(raw.ball.is_none() && fresh(ball_seen, now));
+            for (c, seen) in robots_seen.iter().enumerate() {
+                for (id, at) in (0u32..).zip(seen) {
+                    expected += u8::from(!has(c, id) && fresh(*at, now));
+                }
+            }
+            match hold.world(now, &raw, TeamColor::Yellow, Side::Left) {
+                Ok(held) => {
+                    prop_assert_eq!(held.stood_in, expected);
+                    if raw.ball.is_none() {
+                        prop_assert!(held.world.ball.pos.x.abs() <= HALF_LENGTH + GOAL_DEPTH);
+                        prop_assert!(held.world.ball.pos.y.abs() <= HALF_WIDTH, "a stand-in stays inside the walls");
+                    }
+                    if raw.ball.is_some() {
+                        ball_seen = Some(now);
+                    }
+                    for (c, seen) in robots_seen.iter_mut().enumerate() {
+                        for (id, at) in (0u32..).zip(seen.iter_mut()) {
+                            if has(c, id) {
+                                *at = Some(now);
+                            }
+                        }
+                    }
+                }
+                Err(e) => {
+                    let ids_bad = [&raw.yellow, &raw.blue].iter().any(|t| {
+                        t.iter().any(|r| r.id >= 3) || (0..3).any(|id| t.iter().filter(|r| r.id == id).count() > 1)
+                    });
+                    prop_assert!(ids_bad || (raw.ball.is_none() && !fresh(ball_seen, now)), "refused: {:?}", e);
+                }
             }
         }
     }

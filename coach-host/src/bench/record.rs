@@ -4,7 +4,9 @@
 //! [`record`] plays matches of balanced (yellow) against heavily-offensive (blue), seeds `seed`,
 //! `seed + 1`, …, and keeps, before every simulator step, what each team's coach is handed: the
 //! raw vision frame with the team's colour and side, the same frame validated into the team's
-//! frame ([`World::from_raw`], refusals kept as the error), and its [`MatchInfo`]. Each match gives two tracks, yellow's view and blue's; a
+//! frame ([`World::from_raw`], refusals kept as the error), and its [`MatchInfo`]. The matches
+//! play without vision dropout, so the frames are whole and the teams' vision hold (which
+//! `coach bench tick` runs on them) has nothing to stand in for. Each match gives two tracks, yellow's view and blue's; a
 //! [`RecordedPlay`] holds exactly the number of frames asked for, tracks one after another, each
 //! frame stamped with a 60 Hz clock that runs on across tracks. The same configuration gives the
 //! same recording.

@@ -41,6 +41,16 @@ pub enum RecordingError {
         /// Its encoded length.
         len: usize,
     },
+    /// The match's teams see vision through a hold other than coach-core's; a recording does not
+    /// carry the hold, and its replay uses coach-core's, so it could not replay identically.
+    #[error(
+        "a match whose vision hold is {hold_us} µs cannot be recorded: its replay uses coach-core's, {} µs",
+        coach_core::vision_hold::HOLD_US
+    )]
+    UnreplayableHold {
+        /// The match's hold, microseconds.
+        hold_us: u64,
+    },
 }
 
 impl From<std::io::Error> for RecordingError {

@@ -260,18 +260,7 @@ impl Match {
             // At most six robots in capacity-eight lists.
             let _ = team.push(robot);
         }
-        if !self.config.vision_dropout.is_off() {
-            let missing = self.dropout.next(&self.config.vision_dropout, &mut self.rng);
-            let [ball_missing, robots_missing @ ..] = missing;
-            if ball_missing {
-                raw.ball = None;
-            }
-            for (slot, _) in robots_missing.iter().enumerate().filter(|(_, m)| **m) {
-                let (team, id) =
-                    (if slot < ROBOTS_PER_TEAM { &mut raw.yellow } else { &mut raw.blue }, slot % ROBOTS_PER_TEAM);
-                team.retain(|r| r.id as usize != id);
-            }
-        }
+        self.dropout.apply(&self.config.vision_dropout, &mut self.rng, &mut raw);
         raw
     }
 
@@ -364,6 +353,8 @@ impl Match {
             commands[c * ROBOTS_PER_TEAM..(c + 1) * ROBOTS_PER_TEAM].copy_from_slice(&out.wheels);
             view.output = out;
         }
+        // One hold serves both teams: whether a frame validates does not depend on the colour or
+        // side it is read for, so each team's own hold would remember the same frames.
         if teams.iter().any(|t| t.controlled) {
             self.hold.remember(now_us, &self.last_raw);
         }

@@ -55,8 +55,9 @@ pub struct EnvConfig {
     pub reward: RewardWeights,
     /// Standard deviation of the simulated vision noise on positions, metres.
     pub vision_position_sd: f32,
-    /// Objects missing from the simulated vision frames (off when absent), which every team
-    /// sees through coach-core's vision hold, as `coach run` does.
+    /// Objects missing from the simulated vision frames of training matches (off when absent),
+    /// which both teams see through coach-core's vision hold, as `coach run` does. The trials
+    /// that pick the network shipped play without it.
     #[serde(default, skip_serializing_if = "Dropout::is_off")]
     pub vision_dropout: Dropout,
 }
@@ -85,9 +86,9 @@ impl EpisodeLength {
 }
 
 impl EnvConfig {
-    /// Refuses a vision dropout that cannot be played ([`Dropout::check`]), and what a trained
-    /// model could not be deployed with. Every team, `coach run`
-    /// included, plays coach-core's coach loop at its default decision interval
+    /// Refuses what cannot be played (a vision dropout [`Dropout::check`] refuses) or a trained
+    /// model could not be deployed with. Every team, `coach run` included, plays coach-core's
+    /// coach loop at its default decision interval
     /// ([`DECISION_INTERVAL`](coach_core::coach::DECISION_INTERVAL) frames), and a model does
     /// not carry another: one trained at a different interval would be played at one it never
     /// saw.

@@ -2,7 +2,8 @@
 //!
 //! One thread does everything, in the order a frame needs it: read a vision datagram (waiting at
 //! most [`POLL`]), validate it into coach-core's [`World`](coach_core::world::World) in the team
-//! frame, tick coach-core's coach loop, and send the commands at once. Before each vision datagram
+//! frame (through coach-core's vision hold, which stands in for a ball or robot missing for up to
+//! 100 ms), tick coach-core's coach loop, and send the commands at once. Before each vision datagram
 //! is handled, and while none comes, it drains the referee socket (so a call that came first
 //! applies to the frame), and it ticks the coach's idle path so that 100 ms without valid vision
 //! stops the robots.

@@ -40,11 +40,8 @@ impl Runner {
             return;
         }
         let now_us = self.now_us(received);
-        let world = match self.hold.world(now_us, &self.frame.raw, self.settings.team, self.side) {
-            Ok(held) => {
-                self.stats.held_frames += u64::from(held.stood_in > 0);
-                held.world
-            }
+        let held = match self.hold.world(now_us, &self.frame.raw, self.settings.team, self.side) {
+            Ok(held) => held,
             Err(e) => {
                 debug!(error = %e, "vision frame refused");
                 self.stats.skipped.invalid += 1;
@@ -53,17 +50,20 @@ impl Runner {
         };
         self.decoder.accept(self.frame.step);
         let ball = self.frame.raw.ball.map(|b| coach_core::field::Vec2::new(b.x, b.y));
-        let world = match self.side_witness.frame(ball).filter(|_| self.settings.side_from_referee) {
+        // The witness watches where the camera sees the ball; a frame without it shows nothing.
+        let shown = if ball.is_some() { self.side_witness.frame(ball) } else { None };
+        let world = match shown.filter(|_| self.settings.side_from_referee) {
             Some(shown) if shown.side != self.side => match self.follow_side_shown(shown, now_us) {
                 Some(world) => world,
                 None => return,
             },
             Some(shown) => {
                 info!(side = ?shown.side, situation = ?shown.situation, "the referee's ball placement confirms our side");
-                world
+                held.world
             }
-            None => world,
+            None => held.world,
         };
+        self.stats.held_frames += u64::from(held.stood_in > 0);
         self.clock.on_frame(self.frame.step, ball, self.side, self.play == PlayState::Running);
         let info = self.match_info();
         let tick = self.coach.tick(now_us, Ok(&world), &info);

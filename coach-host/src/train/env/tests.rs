@@ -17,6 +17,24 @@ fn only_the_deployed_decision_interval_can_be_trained() {
 }
 
 #[test]
+fn vision_dropout_is_optional_in_a_config_checked_and_played() {
+    let off = serde_json::to_value(EnvConfig::default()).unwrap();
+    assert!(off.get("vision_dropout").is_none(), "a config without dropout is written as before");
+    let mut text = off.clone();
+    text["vision_dropout"] = serde_json::json!({ "fraction": 0.1 });
+    let config: EnvConfig = serde_json::from_value(text).unwrap();
+    assert_eq!(config.vision_dropout, Dropout { fraction: 0.1, ..Dropout::OFF });
+    assert!(config.check_deployable().is_ok());
+    let bad = EnvConfig { vision_dropout: Dropout { fraction: 0.9, mean_gap_frames: 1.0 }, ..EnvConfig::default() };
+    assert!(bad.check_deployable().unwrap_err().contains("cannot be reached"));
+    let play = |config: EnvConfig| {
+        let (mut env, _) = CoachEnv::new(EnvConfig { half_secs: 5.0, ..config }, 3, &TeamSpec::BallCoach);
+        (0..5).map(|_| env.step(Formation::OFFENSIVE).obs).collect::<Vec<_>>()
+    };
+    assert_ne!(play(config), play(EnvConfig::default()), "the learner sees the gaps' stand-ins");
+}
+
+#[test]
 fn a_whole_match_changes_sides_and_starts_the_learner_over_at_half_time() {
     let config = EnvConfig { half_secs: 10.0, ..EnvConfig::default() };
     assert_eq!(config.episode, EpisodeLength::Match, "whole matches by default");
