@@ -99,6 +99,11 @@ pub struct DdpgConfig {
     pub ou_sigma: f32,
     /// σ at the end of training, reached linearly (the paper keeps 0.3 throughout).
     pub ou_sigma_end: f32,
+    /// Episodes over which σ goes from `ou_sigma` to `ou_sigma_end`, held after (default: the
+    /// run's episodes). A run shorter than its schedule plays the first episodes of the longer run
+    /// it names, bit for bit.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ou_sigma_episodes: Option<u32>,
     /// Episodes between checkpoints.
     pub checkpoint_every: u32,
     /// Trials that pick the actor shipped (off by default: the last one is).
@@ -131,6 +136,7 @@ impl Default for DdpgConfig {
             ou_theta: 0.15,
             ou_sigma: 0.3,
             ou_sigma_end: 0.3,
+            ou_sigma_episodes: None,
             checkpoint_every: 50,
             selection: SelectionConfig::default(),
         }
@@ -167,7 +173,7 @@ impl OuNoise {
 }
 
 fn sigma_at(config: &DdpgConfig, episode: u32) -> f32 {
-    let t = episode as f32 / config.episodes.max(1) as f32;
+    let t = episode as f32 / config.ou_sigma_episodes.unwrap_or(config.episodes).max(1) as f32;
     config.ou_sigma + (config.ou_sigma_end - config.ou_sigma) * t.clamp(0.0, 1.0)
 }
 

@@ -25,6 +25,35 @@ fn sigma_anneals_linearly_when_asked() {
     assert!((sigma_at(&c, 0) - 0.3).abs() < 1e-6);
     assert!((sigma_at(&c, 50) - 0.2).abs() < 1e-6);
     assert!((sigma_at(&DdpgConfig::default(), 500) - 0.3).abs() < 1e-6, "the paper keeps σ fixed");
+    let longer = DdpgConfig { ou_sigma_episodes: Some(200), ..c.clone() };
+    assert!((sigma_at(&longer, 50) - 0.25).abs() < 1e-6, "σ follows the schedule, not the run");
+    assert!((sigma_at(&longer, 100) - 0.2).abs() < 1e-6);
+    let held = DdpgConfig { ou_sigma_episodes: Some(50), ..c };
+    assert!((sigma_at(&held, 80) - 0.1).abs() < 1e-6, "σ is held at its end after the schedule");
+}
+
+#[test]
+fn a_run_shorter_than_its_noise_schedule_plays_the_longer_runs_first_episodes() {
+    let dir = std::env::temp_dir().join(format!("coach-ddpg-schedule-{}", std::process::id()));
+    let long = DdpgConfig { episodes: 4, envs: 1, ou_sigma: 0.3, ou_sigma_end: 0.1, ..short_config() };
+    let short = DdpgConfig { episodes: 2, ou_sigma_episodes: Some(4), ..long.clone() };
+    let log = |name: &str, config: &DdpgConfig| {
+        short_run(&dir, name, config);
+        let text = std::fs::read_to_string(dir.join(name).join("ddpg.train.jsonl")).unwrap();
+        text.lines()
+            .map(|l| {
+                let mut v: serde_json::Value = serde_json::from_str(l).unwrap();
+                v.as_object_mut().unwrap().remove("wall_seconds");
+                v
+            })
+            .collect::<Vec<_>>()
+    };
+    let (long_log, short_log) = (log("long", &long), log("short", &short));
+    assert_eq!(short_log.len(), 2);
+    assert_eq!(short_log[..], long_log[..2], "the first episodes repeat line for line");
+    let own_schedule = log("own", &DdpgConfig { ou_sigma_episodes: None, ..short.clone() });
+    assert_ne!(own_schedule[1]["exploration"], short_log[1]["exploration"], "a 2-episode schedule anneals faster");
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
