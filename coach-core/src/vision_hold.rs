@@ -124,13 +124,9 @@ impl VisionHold {
                 }
                 if let Some(robot) = self.fresh(sighting.as_ref(), now_us) {
                     let f = copy_of(&mut filled, raw);
-                    let team = match color {
-                        TeamColor::Yellow => &mut f.frame.yellow,
-                        TeamColor::Blue => &mut f.frame.blue,
-                    };
                     // A full list holds an id outside 0..3, and the frame is refused whatever
                     // is put in.
-                    if team.push(robot_moved_on(robot.seen, robot.age_secs)).is_ok() {
+                    if f.frame.team_mut(color).push(robot_moved_on(robot.seen, robot.age_secs)).is_ok() {
                         f.stood_in += 1;
                     }
                 }

@@ -106,6 +106,14 @@ impl RawFrame {
             TeamColor::Blue => &self.blue,
         }
     }
+
+    /// The robots of one colour, to change.
+    pub fn team_mut(&mut self, color: TeamColor) -> &mut heapless::Vec<RawRobot, MAX_RAW_ROBOTS> {
+        match color {
+            TeamColor::Yellow => &mut self.yellow,
+            TeamColor::Blue => &mut self.blue,
+        }
+    }
 }
 
 /// The ball, validated, in the team frame.
