@@ -99,17 +99,8 @@ struct PlayArgs {
     /// the rest FIRASim's defaults.
     #[arg(long, value_name = "FILE")]
     physics: Option<std::path::PathBuf>,
-    /// Fraction of frames each object (the ball, every robot) is missing from vision, in gaps, as
-    /// a camera loses them (0: never; at most 0.9).
-    #[arg(long, default_value_t = 0.0, value_name = "FRACTION")]
-    vision_dropout: f32,
-    /// Mean length of those gaps, frames (at least 1).
-    #[arg(long, default_value_t = 3.0, value_name = "FRAMES")]
-    vision_gap_frames: f32,
-    /// Longest gap the teams' vision hold bridges, ms (0: none). A recording replays with
-    /// coach-core's hold, so --record takes only that one.
-    #[arg(long, default_value_t = coach_core::vision_hold::HOLD_US / 1000)]
-    vision_hold_ms: u64,
+    #[command(flatten)]
+    vision: crate::vision_args::VisionArgs,
     #[command(flatten)]
     view: crate::view::LiveArgs,
 }
@@ -216,12 +207,9 @@ fn play(args: &PlayArgs) -> Result<()> {
     let yellow = args.yellow.clone().unwrap_or(default_yellow);
     let blue = args.blue.clone().unwrap_or(default_blue);
     let physics = args.physics.as_deref().map(physics_file).transpose()?.unwrap_or_default();
-    let vision_dropout =
-        crate::sim::dropout::Dropout { fraction: args.vision_dropout, mean_gap_frames: args.vision_gap_frames };
-    vision_dropout.check().map_err(anyhow::Error::msg)?;
-    let vision_hold_us = args.vision_hold_ms.saturating_mul(1000);
+    let base = args.vision.apply(MatchConfig { physics, ..MatchConfig::default() }).map_err(anyhow::Error::msg)?;
     let match_config =
-        |seed, half_secs| MatchConfig { physics, vision_dropout, vision_hold_us, ..match_config(seed, half_secs) };
+        |seed, half_secs| MatchConfig { seed, referee: RefereeConfig { half_secs, ..base.referee }, ..base };
     let bar = if args.matches > 1 && !args.json {
         let bar = ProgressBar::new(u64::from(args.matches));
         bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} matches, {elapsed} elapsed, eta {eta}")?);

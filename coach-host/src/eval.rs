@@ -29,6 +29,7 @@ pub use crate::outcome::{MatchOutcome, top_formations};
 use crate::sim::game::{self, MatchConfig, MatchResult};
 use crate::sim::referee::RefereeConfig;
 use crate::team::TeamSpec;
+use crate::vision_args::VisionArgs;
 
 pub mod card;
 mod outputs;
@@ -58,6 +59,8 @@ pub struct EvalArgs {
     /// Length of each half in seconds.
     #[arg(long, default_value_t = 300.0, value_parser = crate::arg_values::positive_seconds, allow_negative_numbers = true)]
     pub half_secs: f32,
+    #[command(flatten)]
+    pub vision: VisionArgs,
     /// One JSON object per (policy, opponent) on standard output instead of the tables, each
     /// with the summary's fields and `policy`.
     #[arg(long)]
@@ -158,23 +161,24 @@ fn outcome(result: &MatchResult, policy_yellow: bool) -> MatchOutcome {
     }
 }
 
-/// Plays `matches` matches of `policy` against `opponent`.
+/// The match of seed `seed` with halves of `half_secs`, the rest as every evaluation plays it.
+pub fn eval_match(seed: u64, half_secs: f32) -> MatchConfig {
+    MatchConfig { seed, referee: RefereeConfig { half_secs, ..RefereeConfig::default() }, ..MatchConfig::default() }
+}
+
+/// Plays `matches` matches of `policy` against `opponent`: match `i` is `first` with seed
+/// `first.seed + i`.
 pub fn play_against(
     policy: &TeamSpec,
     opponent: &TeamSpec,
     matches: u32,
-    seed: u64,
-    half_secs: f32,
+    first: MatchConfig,
     bar: &ProgressBar,
 ) -> Vec<MatchOutcome> {
     (0..matches)
         .into_par_iter()
         .map(|i| {
-            let config = MatchConfig {
-                seed: seed + u64::from(i),
-                referee: RefereeConfig { half_secs, ..RefereeConfig::default() },
-                ..MatchConfig::default()
-            };
+            let config = MatchConfig { seed: first.seed + u64::from(i), ..first };
             let policy_yellow = i % 2 == 0;
             let result = if policy_yellow {
                 game::play(config, policy.build(), opponent.build())
@@ -308,6 +312,9 @@ fn print_table(args: &EvalArgs, run: &PolicyRun) {
         "{} against each opponent, {} matches, 2 × {} s, seeds {}..",
         run.spec, args.matches, args.half_secs, args.seed
     );
+    if !args.vision.is_default() {
+        println!("{}", args.vision.describe());
+    }
     println!(
         "{:<22} {:>14}   {:>14}  {:>4} {:>4} {:>4} {:>6} {:>9}  top formations",
         "opponent", "team", "opponent", "won", "drew", "lost", "W/L", "penalties"
@@ -339,19 +346,26 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     if game::last_seed(args.seed, args.matches).is_none() {
         bail!("--seed {} with --matches {} runs past the largest seed, {}", args.seed, args.matches, u64::MAX);
     }
+    let first = args.vision.apply(eval_match(args.seed, args.half_secs)).map_err(anyhow::Error::msg)?;
     let mut runs = prepare(args)?;
     let total = u64::from(args.matches) * args.opponents.len() as u64 * runs.len() as u64;
     let bar = if args.json { ProgressBar::hidden() } else { ProgressBar::new(total) };
     bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} matches, {elapsed} elapsed, eta {eta}")?);
     for run in &mut runs {
         for opponent in &args.opponents {
-            let outcomes = play_against(&run.spec, opponent, args.matches, args.seed, args.half_secs, &bar);
+            let outcomes = play_against(&run.spec, opponent, args.matches, first, &bar);
             run.results.push((summarize(&opponent.to_string(), &outcomes), outcomes));
         }
     }
     bar.finish_and_clear();
     let command = report::command_line();
-    let facts = RunFacts { command: &command, matches: args.matches, half_secs: args.half_secs, seed: args.seed };
+    let facts = RunFacts {
+        command: &command,
+        matches: args.matches,
+        half_secs: args.half_secs,
+        seed: args.seed,
+        vision: args.vision,
+    };
     let mut written = match &args.out {
         Some(dir) => outputs::write_outputs(dir, &facts, &runs, args.report)?,
         None => Vec::new(),

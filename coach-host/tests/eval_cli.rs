@@ -2,7 +2,8 @@
 //! figures under its name, `--log` adds learning curves, `--report` writes the one `results.md`
 //! beside the paper's numbers, for one policy or several in one run, `--update-card` fills each
 //! model card's `"evaluation"` and keeps the rest, `--json` prints one object per (policy,
-//! opponent), the same seed gives the same report; bad requests are refused before any match.
+//! opponent), the same seed gives the same report, simulated vision dropout is recorded where
+//! the evaluation is written; bad requests are refused before any match.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -156,6 +157,36 @@ fn eval_update_card_fills_the_evaluation_and_keeps_the_other_fields() {
     assert!(report.contains("| | paper DDQN, FIRASim, v balanced (GDA)"), "{report}");
     assert!(!report.contains("| | paper DDPG"), "a DDQN card is shown beside the paper's DDQN only: {report}");
     assert!(report.contains("- episodes: 7") && report.contains("- command: `coach train ddqn`"), "{report}");
+}
+
+#[test]
+fn vision_dropout_is_played_and_written_where_the_evaluation_goes() {
+    let dir = dir("vision");
+    let model = dir.join("m.onnx");
+    let model_arg = model.to_str().unwrap();
+    stdout(&coach(&["model", "random", "--mapping", "q", "--seed", "4", "-o", model_arg]));
+    let card = serde_json::json!({ "name": "m", "algorithm": "ddqn", "evaluation": null });
+    std::fs::write(dir.join("m.json"), serde_json::to_string_pretty(&card).unwrap()).unwrap();
+    let (out, policy) = (dir.join("out"), format!("onnx:{model_arg}"));
+    let base = ["eval", "--policy", &policy, "--opponents", "balanced", "--matches", "2", "--half-secs", "5"];
+    let vision = ["--vision-dropout", "0.1", "--vision-gap-frames", "4"];
+    let table = stdout(&coach(&[&base[..], &vision[..]].concat()));
+    assert!(table.contains("missing from vision in 10.0 % of frames (gaps of 4 frames"), "{table}");
+    let written = [&base[..], &vision[..], &["--out", out.to_str().unwrap(), "--report", "--update-card"]].concat();
+    stdout(&coach(&written));
+    let after: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("m.json")).unwrap()).unwrap();
+    let expected = serde_json::json!({ "dropout_fraction": 0.1, "mean_gap_frames": 4.0, "hold_ms": 100 });
+    assert_eq!(after["evaluation"]["vision"], expected);
+    let matches: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("eval.json")).unwrap()).unwrap();
+    assert_eq!(matches["vision"], expected);
+    let report = std::fs::read_to_string(out.join("results.md")).unwrap();
+    assert!(report.contains("- vision: each object missing from vision in 10.0 %"), "{report}");
+    stdout(&coach(&[&base[..], &["--update-card"]].concat()));
+    let plain: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("m.json")).unwrap()).unwrap();
+    assert!(plain["evaluation"].get("vision").is_none(), "the default vision is not written: {plain}");
+    let err = stderr(&coach(&[&base[..], &["--vision-dropout", "0.95", "--out", out.to_str().unwrap()]].concat()), 1);
+    assert!(err.contains("outside 0..=0.9"), "{err}");
 }
 
 #[test]

@@ -1,6 +1,7 @@
 //! `coach run` and `coach sim-server` as processes: command-line mistakes exit with code 2 and
 //! one line, and two `coach run` processes play a short match against `coach sim-server` over
-//! loopback multicast, with our referee's calls, placements and goals.
+//! loopback multicast, with our referee's calls, placements and goals, and with objects the
+//! server leaves out of its frames, which each `coach run` stands in for.
 //!
 //! Each test uses its own ports (from the process id), so parallel runs do not share a stream.
 
@@ -15,7 +16,7 @@ fn coach(args: &[&str]) -> Output {
 
 #[test]
 fn command_line_mistakes_exit_with_code_2_and_one_line() {
-    let cases: [&[&str]; 7] = [
+    let cases: [&[&str]; 8] = [
         &["run", "--team", "red", "--policy", "balanced", "--commands", "firasim"],
         &["run", "--team", "yellow", "--policy", "balanced"],
         &["run", "--team", "yellow", "--policy", "nobody", "--commands", "firasim"],
@@ -23,6 +24,7 @@ fn command_line_mistakes_exit_with_code_2_and_one_line() {
         &["run", "--config", "/nonexistent/coach-run.toml", "--commands", "firasim"],
         &["run", "--team", "blue", "--policy", "balanced", "--radio", "serial:"],
         &["sim-server", "--vision", "vssref"],
+        &["sim-server", "--vision-dropout", "0.95"],
     ];
     for args in cases {
         let out = coach(args);
@@ -46,9 +48,10 @@ fn wait(child: &mut Child, limit: Duration) -> std::process::ExitStatus {
     }
 }
 
-#[test]
-fn two_coach_runs_play_a_match_against_the_sim_server() {
-    let base = 32_000 + (std::process::id() % 500) as u16 * 10;
+/// A match of two `coach run` processes (offensive yellow, heavily-offensive blue) against
+/// `coach sim-server` with halves of `half_secs` and `server_args`, over ports from `base`: the
+/// server's JSON result and each team's log.
+fn match_against_the_sim_server(base: u16, half_secs: &str, server_args: &[&str]) -> (serde_json::Value, [String; 2]) {
     let vision = format!("firasim://224.0.0.1:{base}");
     let commands = format!("firasim://127.0.0.1:{}", base + 1);
     let referee = format!("vssref://224.5.23.2:{}", base + 2);
@@ -68,7 +71,8 @@ fn two_coach_runs_play_a_match_against_the_sim_server() {
     std::thread::sleep(Duration::from_millis(300));
     let server = Command::new(COACH)
         .args(["sim-server", "--vision", &vision, "--commands", &commands, "--referee", &referee])
-        .args(["--placements", &placements, "--speed", "25", "--half-secs", "60", "--json"])
+        .args(["--placements", &placements, "--speed", "25", "--half-secs", half_secs, "--json"])
+        .args(server_args)
         .stderr(Stdio::null())
         .output()
         .unwrap();
@@ -77,13 +81,21 @@ fn two_coach_runs_play_a_match_against_the_sim_server() {
     for child in [&yellow, &blue] {
         Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
     }
-    for child in [&mut yellow, &mut blue] {
+    let logs = [&mut yellow, &mut blue].map(|child| {
         let status = wait(child, Duration::from_secs(10));
         let mut log = String::new();
         std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut log).unwrap();
         assert!(status.success(), "{log}");
         assert!(log.contains("coach run: "), "SIGTERM ends the loop, which stops the robots: {log}");
-    }
+        log
+    });
+    (result, logs)
+}
+
+#[test]
+fn two_coach_runs_play_a_match_against_the_sim_server() {
+    let base = 32_000 + (std::process::id() % 500) as u16 * 10;
+    let (result, _) = match_against_the_sim_server(base, "60", &[]);
     assert_eq!(result["finished"], true, "{result}");
     let calls = ["goals_yellow", "goals_blue", "penalties_yellow", "penalties_blue", "free_balls"]
         .map(|k| result[k].as_u64().unwrap())
@@ -93,4 +105,28 @@ fn two_coach_runs_play_a_match_against_the_sim_server() {
     assert!(result["placements"].as_u64().unwrap() >= 2, "both teams answered the kick-off: {result}");
     assert!(result["command_packets"].as_u64().unwrap() > 1000, "{result}");
     assert_eq!(result["bad_datagrams"], 0, "{result}");
+    assert_eq!(result["frames_with_gaps"], 0, "the server sends every object unless told otherwise: {result}");
+}
+
+/// The number `log`'s summary line gives for frames stood in for by the vision hold.
+fn held_frames(log: &str) -> u64 {
+    let end = log.find(" frames with a missing ball or robot stood in for").expect("the summary line");
+    let start = log[..end].rfind(' ').map_or(0, |i| i + 1);
+    log[start..end].parse().expect("a count")
+}
+
+#[test]
+fn coach_run_stands_in_for_what_a_lossy_sim_server_leaves_out() {
+    let base = 37_000 + (std::process::id() % 500) as u16 * 10;
+    let lossy = ["--vision-dropout", "0.05", "--vision-gap-frames", "3", "--seed", "7"];
+    let (result, logs) = match_against_the_sim_server(base, "20", &lossy);
+    assert_eq!(result["finished"], true, "{result}");
+    let gaps = result["frames_with_gaps"].as_u64().unwrap();
+    let frames = result["frames"].as_u64().unwrap();
+    assert!(gaps > frames / 10, "7 objects each missing from 5 % of frames: {gaps} of {frames}: {result}");
+    assert!(result["command_packets"].as_u64().unwrap() > 300, "the teams kept playing: {result}");
+    for log in &logs {
+        let held = held_frames(log);
+        assert!(held > 0 && held <= frames, "{held} held frames of {frames}: {log}");
+    }
 }

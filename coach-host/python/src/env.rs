@@ -8,7 +8,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::{ActionKind, EpisodeSeeds, env_config, info_dict, parse_opponent};
+use crate::{ActionKind, EpisodeSeeds, VisionGaps, env_config, info_dict, parse_opponent};
 
 /// The learner's colour, as Python sees it.
 pub fn color_name(color: TeamColor) -> &'static str {
@@ -40,12 +40,22 @@ impl Env {
 #[pymethods]
 impl Env {
     /// `opponent` as on the command line; `episode` "match" or "half"; `action` "discrete" or
-    /// "continuous".
+    /// "continuous"; each object missing from `vision_dropout` of the frames in gaps of
+    /// `vision_gap_frames` on average, bridged by coach-core's vision hold.
     #[new]
-    #[pyo3(signature = (opponent = "balanced", episode = "match", action = "discrete", half_secs = 300.0, decision_frames = 60))]
-    fn new(opponent: &str, episode: &str, action: &str, half_secs: f32, decision_frames: u32) -> PyResult<Env> {
+    #[pyo3(signature = (opponent = "balanced", episode = "match", action = "discrete", half_secs = 300.0, decision_frames = 60, vision_dropout = 0.0, vision_gap_frames = 3.0))]
+    fn new(
+        opponent: &str,
+        episode: &str,
+        action: &str,
+        half_secs: f32,
+        decision_frames: u32,
+        vision_dropout: f32,
+        vision_gap_frames: f32,
+    ) -> PyResult<Env> {
+        let gaps = VisionGaps { fraction: vision_dropout, mean_gap_frames: vision_gap_frames };
         Ok(Env {
-            config: env_config(episode, half_secs, decision_frames)?,
+            config: env_config(episode, half_secs, decision_frames, gaps)?,
             opponent: parse_opponent(opponent)?,
             action: ActionKind::parse(action)?,
             env: None,

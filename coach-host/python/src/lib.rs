@@ -14,6 +14,7 @@
 use coach_core::formation::{FORMATION_COUNT, Formation};
 use coach_core::observation::OBS_DIM;
 use coach_core::reward::RewardTerms;
+use coach_host::sim::dropout::Dropout;
 use coach_host::team::TeamSpec;
 use coach_host::train::env::{EnvConfig, EpisodeLength, StepInfo};
 use pyo3::exceptions::PyValueError;
@@ -100,8 +101,17 @@ pub fn continuous_formation(action: &[f32]) -> PyResult<Formation> {
     }
 }
 
+/// Objects missing from the simulated vision, as the Python constructors take them.
+#[derive(Clone, Copy, Debug)]
+pub struct VisionGaps {
+    /// Fraction of frames each object is missing from (0: never).
+    pub fraction: f32,
+    /// Mean length of a gap, frames.
+    pub mean_gap_frames: f32,
+}
+
 /// The environment settings the Python constructors take.
-pub fn env_config(episode: &str, half_secs: f32, decision_frames: u32) -> PyResult<EnvConfig> {
+pub fn env_config(episode: &str, half_secs: f32, decision_frames: u32, gaps: VisionGaps) -> PyResult<EnvConfig> {
     let episode = match episode {
         "match" => EpisodeLength::Match,
         "half" => EpisodeLength::Half,
@@ -113,7 +123,9 @@ pub fn env_config(episode: &str, half_secs: f32, decision_frames: u32) -> PyResu
     if decision_frames == 0 {
         return Err(PyValueError::new_err("decision_frames must be at least 1"));
     }
-    Ok(EnvConfig { half_secs, episode, decision_frames, ..EnvConfig::default() })
+    let vision_dropout = Dropout { fraction: gaps.fraction, mean_gap_frames: gaps.mean_gap_frames };
+    vision_dropout.check().map_err(PyValueError::new_err)?;
+    Ok(EnvConfig { half_secs, episode, decision_frames, vision_dropout, ..EnvConfig::default() })
 }
 
 /// An opponent named as on the command line (`balanced`, `ball-coach`, `formation:GDA`,

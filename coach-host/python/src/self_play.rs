@@ -8,7 +8,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::{ActionKind, EpisodeSeeds, env_config, info_dict};
+use crate::{ActionKind, EpisodeSeeds, VisionGaps, env_config, info_dict};
 
 type Observations<'py> = (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f32>>);
 
@@ -25,10 +25,18 @@ pub struct SelfPlay {
 impl SelfPlay {
     /// `episode` "match" or "half"; `action` "discrete" or "continuous" for both teams.
     #[new]
-    #[pyo3(signature = (episode = "match", action = "discrete", half_secs = 300.0, decision_frames = 60))]
-    fn new(episode: &str, action: &str, half_secs: f32, decision_frames: u32) -> PyResult<SelfPlay> {
+    #[pyo3(signature = (episode = "match", action = "discrete", half_secs = 300.0, decision_frames = 60, vision_dropout = 0.0, vision_gap_frames = 3.0))]
+    fn new(
+        episode: &str,
+        action: &str,
+        half_secs: f32,
+        decision_frames: u32,
+        vision_dropout: f32,
+        vision_gap_frames: f32,
+    ) -> PyResult<SelfPlay> {
+        let gaps = VisionGaps { fraction: vision_dropout, mean_gap_frames: vision_gap_frames };
         Ok(SelfPlay {
-            config: env_config(episode, half_secs, decision_frames)?,
+            config: env_config(episode, half_secs, decision_frames, gaps)?,
             action: ActionKind::parse(action)?,
             env: None,
             seeds: EpisodeSeeds::default(),

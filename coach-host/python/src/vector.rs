@@ -15,7 +15,8 @@ use rayon::prelude::*;
 
 use crate::env::color_name;
 use crate::{
-    ActionKind, EpisodeSeeds, continuous_formation, discrete_formation, env_config, parse_opponent, terms_pairs,
+    ActionKind, EpisodeSeeds, VisionGaps, continuous_formation, discrete_formation, env_config, parse_opponent,
+    terms_pairs,
 };
 
 /// How many reward terms `step` writes per sub-environment.
@@ -105,7 +106,8 @@ impl VecEnv {
 impl VecEnv {
     /// `num_envs` environments sharing the settings of `Env`; `threads` workers (0: one per core).
     #[new]
-    #[pyo3(signature = (num_envs, opponent = "balanced", episode = "match", action = "discrete", half_secs = 300.0, decision_frames = 60, threads = 0))]
+    #[pyo3(signature = (num_envs, opponent = "balanced", episode = "match", action = "discrete", half_secs = 300.0, decision_frames = 60, threads = 0, vision_dropout = 0.0, vision_gap_frames = 3.0))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         num_envs: usize,
         opponent: &str,
@@ -114,6 +116,8 @@ impl VecEnv {
         half_secs: f32,
         decision_frames: u32,
         threads: usize,
+        vision_dropout: f32,
+        vision_gap_frames: f32,
     ) -> PyResult<VecEnv> {
         if !(1..=4096).contains(&num_envs) {
             return Err(PyValueError::new_err(format!("num_envs must be 1..=4096, not {num_envs}")));
@@ -124,7 +128,12 @@ impl VecEnv {
             .build()
             .map_err(|e| PyValueError::new_err(format!("cannot start the environment threads: {e}")))?;
         Ok(VecEnv {
-            config: env_config(episode, half_secs, decision_frames)?,
+            config: env_config(
+                episode,
+                half_secs,
+                decision_frames,
+                VisionGaps { fraction: vision_dropout, mean_gap_frames: vision_gap_frames },
+            )?,
             opponent: parse_opponent(opponent)?,
             action: ActionKind::parse(action)?,
             num_envs,

@@ -72,6 +72,28 @@ def test_bad_input_raises_value_error_not_a_crash(short):
         cont.step(np.array([np.nan, 0.0, 0.0], dtype=np.float32))
 
 
+def test_vision_dropout_changes_the_episode_and_an_unreachable_one_is_refused(short):
+    def play(**vision):
+        env = gymnasium.make("CoachRL-v0", opponent="ball-coach", **short, **vision)
+        obs, _ = env.reset(seed=3)
+        out = [obs.copy()]
+        for k in range(3):
+            obs, reward, terminated, truncated, info = env.step(k)
+            out.append(obs.copy())
+        return np.stack(out)
+
+    gaps = play(vision_dropout=0.3, vision_gap_frames=5)
+    assert np.array_equal(play(vision_dropout=0.3, vision_gap_frames=5), gaps)
+    assert not np.array_equal(play(), gaps), "the teams see stand-ins where objects are missing"
+    assert np.array_equal(play(vision_dropout=0.0), play())
+    with pytest.raises(ValueError, match="outside 0..=0.9"):
+        gymnasium.make("CoachRL-v0", vision_dropout=0.95)
+    with pytest.raises(ValueError, match="cannot be reached"):
+        coach_rl.CoachRLVectorEnv(num_envs=2, vision_dropout=0.8, vision_gap_frames=2)
+    with pytest.raises(ValueError, match="at least 1 frame"):
+        coach_rl.parallel_env(vision_dropout=0.1, vision_gap_frames=0.5)
+
+
 def test_a_shipped_compiled_model_plays_as_the_opponent(short):
     from conftest import REPO
 

@@ -9,6 +9,7 @@ use serde_json::{Value, json};
 use super::{MatchOutcome, OpponentSummary, top_formations};
 use crate::train::error::TrainError;
 use crate::train::run::write_json_atomically;
+use crate::vision_args::VisionArgs;
 
 /// Why a model card could not be read or updated.
 #[non_exhaustive]
@@ -70,6 +71,8 @@ pub struct RunFacts<'a> {
     pub half_secs: f32,
     /// Seed of the first match against each opponent.
     pub seed: u64,
+    /// Simulated vision: dropout and the hold (recorded only when not the default).
+    pub vision: VisionArgs,
 }
 
 /// The `"evaluation"` field of a model card: the run, the policy, and each opponent's summary
@@ -89,7 +92,7 @@ pub fn evaluation_json(
             Ok(v)
         })
         .collect::<Result<Vec<_>, CardError>>()?;
-    Ok(json!({
+    let mut evaluation = json!({
         "policy": policy,
         "command": run.command,
         "simulator": "coach-rl",
@@ -98,7 +101,11 @@ pub fn evaluation_json(
         "seed": run.seed,
         "colours": "policy yellow in even matches, blue in odd ones",
         "opponents": opponents,
-    }))
+    });
+    if !run.vision.is_default() {
+        evaluation["vision"] = run.vision.facts_json();
+    }
+    Ok(evaluation)
 }
 
 fn text(v: &Value) -> String {
@@ -186,7 +193,13 @@ mod tests {
                 (summarize(name, &o), o)
             })
             .collect();
-        let run = RunFacts { command: "coach eval --policy onnx:m.onnx", matches: 3, half_secs: 5.0, seed: 40 };
+        let run = RunFacts {
+            command: "coach eval --policy onnx:m.onnx",
+            matches: 3,
+            half_secs: 5.0,
+            seed: 40,
+            vision: VisionArgs::DEFAULT,
+        };
         update_card(&path, evaluation_json(&run, "onnx:m.onnx", &results).unwrap()).unwrap();
         let after = read_card(&path).unwrap();
         for field in ["name", "network", "training"] {

@@ -31,13 +31,16 @@ fn write_matches(dir: &Path, facts: &RunFacts<'_>, runs: &[PolicyRun]) -> Result
             serde_json::json!({ "policy": run.spec.to_string(), "name": run.name, "opponents": opponents })
         })
         .collect();
-    let doc = serde_json::json!({
+    let mut doc = serde_json::json!({
         "command": facts.command,
         "seed": facts.seed,
         "matches": facts.matches,
         "half_secs": facts.half_secs,
         "policies": policies,
     });
+    if !facts.vision.is_default() {
+        doc["vision"] = facts.vision.facts_json();
+    }
     let path = dir.join(MATCHES_FILE);
     std::fs::write(&path, serde_json::to_string_pretty(&doc)? + "\n")
         .with_context(|| format!("writing {}", path.display()))?;

@@ -160,7 +160,11 @@ fn intro(out: &mut String, input: &ReportInput<'_>) {
         "- seeds: {}..={last_seed} against each opponent, the same for every policy (match i uses seed {} + i)",
         run.seed, run.seed
     );
-    let _ = writeln!(out, "- colours: each policy plays yellow in even matches and blue in odd ones\n");
+    let _ = writeln!(out, "- colours: each policy plays yellow in even matches and blue in odd ones");
+    if !run.vision.is_default() {
+        let _ = writeln!(out, "- vision: {}", run.vision.describe());
+    }
+    let _ = writeln!(out);
 }
 
 fn targets_section(out: &mut String, input: &ReportInput<'_>) {
@@ -278,6 +282,7 @@ pub fn render(input: &ReportInput<'_>) -> String {
 
 #[cfg(test)]
 mod tests {
+    use crate::vision_args::VisionArgs;
     use serde_json::json;
 
     use super::*;
@@ -311,6 +316,7 @@ mod tests {
         matches: 3,
         half_secs: 5.0,
         seed: 40,
+        vision: VisionArgs::DEFAULT,
     };
 
     #[test]

@@ -52,14 +52,28 @@ fn the_json_has_the_documented_fields() {
 fn evaluation_is_reproducible_and_alternates_colours() {
     let bar = ProgressBar::hidden();
     let policy = TeamSpec::Fixed("DAA".parse().unwrap());
-    let a = play_against(&policy, &TeamSpec::BallCoach, 4, 5, 5.0, &bar);
-    let b = play_against(&policy, &TeamSpec::BallCoach, 4, 5, 5.0, &bar);
+    let a = play_against(&policy, &TeamSpec::BallCoach, 4, eval_match(5, 5.0), &bar);
+    let b = play_against(&policy, &TeamSpec::BallCoach, 4, eval_match(5, 5.0), &bar);
     assert_eq!(summarize("ball-coach", &a), summarize("ball-coach", &b));
     assert_eq!(a.iter().map(|o| o.policy_yellow).collect::<Vec<_>>(), vec![true, false, true, false]);
     let frames: u32 = a[0].formation_frames.iter().sum();
     assert_eq!(a[0].formation_frames[usize::from("DAA".parse::<Formation>().unwrap().index())], frames);
     let top = top_formations(&a, 3);
     assert_eq!(top, vec![("DAA".to_string(), 1.0)]);
+}
+
+#[test]
+fn the_vision_of_the_first_match_is_every_matchs() {
+    let bar = ProgressBar::hidden();
+    let play = |vision: VisionArgs| {
+        let first = vision.apply(eval_match(8, 20.0)).expect("a reachable dropout");
+        let outcomes = play_against(&TeamSpec::BallCoach, &TeamSpec::Fixed(Formation::BALANCED), 2, first, &bar);
+        serde_json::to_string(&outcomes).expect("outcomes serialise")
+    };
+    let lossy = VisionArgs { vision_dropout: 0.3, vision_gap_frames: 5.0, vision_hold_ms: 0 };
+    let (whole, gaps) = (play(VisionArgs::DEFAULT), play(lossy));
+    assert_ne!(whole, gaps, "unbridged gaps change what the ball coach plays");
+    assert_eq!(play(lossy), gaps, "the same dropout plays the same matches");
 }
 
 #[test]

@@ -19,7 +19,7 @@ use indicatif::ProgressBar;
 use serde::{Deserialize, Serialize};
 
 use super::error::{Result, TrainError};
-use crate::eval::{play_against, summarize};
+use crate::eval::{eval_match, play_against, summarize};
 use crate::learned::OwnedMlp;
 use crate::model::spec::MlpSpec;
 use crate::team::{LearnedSpec, TeamSpec};
@@ -128,7 +128,8 @@ pub fn play_trial(
     let goal_difference: Vec<(String, f64)> = opponents
         .iter()
         .map(|opponent| {
-            let outcomes = play_against(&learner, opponent, config.matches, config.seed, half_secs, &hidden);
+            let outcomes =
+                play_against(&learner, opponent, config.matches, eval_match(config.seed, half_secs), &hidden);
             let s = summarize(&opponent.to_string(), &outcomes);
             (s.opponent, s.team_mean - s.opp_mean)
         })

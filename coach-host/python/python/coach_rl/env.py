@@ -5,7 +5,10 @@ default); its three robots then play the roles through coach-core's skills until
 decision. The opponent is a team named as on the ``coach`` command line (``balanced``,
 ``offensive``, ``heavily-offensive``, ``ball-coach``, ``formation:GDA``, ``onnx:PATH.mlp``).
 Matches end only by the clock, so an episode ends with ``truncated`` and never ``terminated``.
-The learner plays yellow for even episode seeds and blue for odd ones.
+The learner plays yellow for even episode seeds and blue for odd ones. With ``vision_dropout``
+each object (ball, robot) is missing from that fraction of the vision frames, in gaps of
+``vision_gap_frames`` on average, and both teams bridge the gaps with coach-core's vision hold,
+as ``coach play --vision-dropout`` does.
 """
 
 from typing import Any, Optional
@@ -30,10 +33,14 @@ class CoachRLEnv(gymnasium.Env):
         render_mode: Optional[str] = None,
         half_secs: float = 300.0,
         decision_frames: int = 60,
+        vision_dropout: float = 0.0,
+        vision_gap_frames: float = 3.0,
     ):
         check_render_mode(render_mode, self.metadata["render_modes"])
         self.render_mode = render_mode
-        self._native = _native.Env(opponent, episode, action, half_secs, decision_frames)
+        self._native = _native.Env(
+            opponent, episode, action, half_secs, decision_frames, vision_dropout, vision_gap_frames
+        )
         self.observation_space = observation_space()
         self.action_space = action_space(action)
         self._action = action

@@ -1,17 +1,21 @@
 //! The vision frame the server publishes each frame: FIRASim's `Environment`, with our referee's
-//! goal counters (which FIRASim leaves 0).
+//! goal counters (which FIRASim leaves 0), less the objects the simulated camera lost.
 
 use coach_core::field;
 use coach_core::world::{ROBOTS_PER_TEAM, TeamColor};
 
 use super::super::fira::{self, Environment};
 use super::SimServer;
+use crate::sim::dropout;
 use crate::sim::physics::NUM_ROBOTS;
 
 impl SimServer {
-    /// The frame as it stands now.
-    pub(super) fn environment(&self) -> Environment {
+    /// The frame as it stands now, without the objects `missing` marks (the ball, then the
+    /// robots by slot).
+    pub(super) fn environment(&self, missing: &[bool; dropout::OBJECTS]) -> Environment {
+        let [ball_missing, robots_missing @ ..] = *missing;
         let b = self.physics.ball();
+        let seen = |slot: &usize| !robots_missing.get(*slot).copied().unwrap_or(false);
         let robot = |slot: usize| {
             let r = self.physics.robot(slot).unwrap_or_default();
             fira::Robot {
@@ -28,15 +32,15 @@ impl SimServer {
         Environment {
             step: (self.frame as f64 * dt * 1000.0).round().min(f64::from(u32::MAX)) as u32,
             frame: Some(fira::Frame {
-                ball: Some(fira::Ball {
+                ball: (!ball_missing).then(|| fira::Ball {
                     x: f64::from(b.pos.x),
                     y: f64::from(b.pos.y),
                     vx: f64::from(b.vel.x),
                     vy: f64::from(b.vel.y),
                     ..fira::Ball::default()
                 }),
-                robots_yellow: (0..ROBOTS_PER_TEAM).map(robot).collect(),
-                robots_blue: (ROBOTS_PER_TEAM..NUM_ROBOTS).map(robot).collect(),
+                robots_yellow: (0..ROBOTS_PER_TEAM).filter(seen).map(robot).collect(),
+                robots_blue: (ROBOTS_PER_TEAM..NUM_ROBOTS).filter(seen).map(robot).collect(),
             }),
             field: Some(fira::Field {
                 width: f64::from(field::FIELD_WIDTH),

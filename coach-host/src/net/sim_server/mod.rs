@@ -6,7 +6,9 @@
 //!    command for [`SimServerSettings::command_timeout_frames`] frames stops; NaN commands are
 //!    dropped), and replacements (orientation in degrees, as FIRASim's);
 //! 2. steps the physics and lets our referee judge the frame;
-//! 3. publishes the `Environment` (with our referee's goal counters, which FIRASim leaves 0).
+//! 3. publishes the `Environment` (with our referee's goal counters, which FIRASim leaves 0),
+//!    without the objects a simulated camera lost in this frame
+//!    ([`SimServerSettings::vision_dropout`]; off by default, as FIRASim sends every object).
 //!
 //! A restart our referee calls is published as a `VSSRef_Command`; play then stands still for
 //! [`SimServerSettings::placement_frames`] frames while the teams send their `VSSRef_Placement`s;
@@ -24,11 +26,14 @@ use coach_core::placement::Situation;
 use coach_core::robot::WheelSpeeds;
 use coach_core::world::TeamColor;
 use prost::Message;
+use rand::SeedableRng;
+use rand_pcg::Pcg64Mcg;
 use tracing::info;
 
 use super::referee::{CallKind, RefereeCall};
 use super::socket::{self, MAX_DATAGRAM};
 use super::vssref::{Half, VssRefPlacement};
+use crate::sim::dropout::{Dropout, DropoutState};
 use crate::sim::judging;
 use crate::sim::physics::{NUM_ROBOTS, Physics, PhysicsConfig};
 use crate::sim::referee::{self as sim_referee, Referee, RefereeConfig};
@@ -71,6 +76,10 @@ pub struct SimServerSettings {
     pub command_timeout_frames: u64,
     /// Frames play stands still after a restart call, for the placements.
     pub placement_frames: u32,
+    /// Objects left out of the published frames, in gaps, as a camera loses them.
+    pub vision_dropout: Dropout,
+    /// Seed of the dropout's draws.
+    pub seed: u64,
 }
 
 /// How the served match went.
@@ -101,6 +110,8 @@ pub struct ServerResult {
     pub placements_refused: u64,
     /// Datagrams that were not usable.
     pub bad_datagrams: u64,
+    /// Frames published without the ball or a robot ([`SimServerSettings::vision_dropout`]).
+    pub frames_with_gaps: u64,
     /// Whether full time was reached (not stopped early).
     pub finished: bool,
 }
@@ -123,6 +134,8 @@ pub struct SimServer {
     last_command: [Option<u64>; NUM_ROBOTS],
     pause: Option<Pause>,
     frame: u64,
+    dropout: DropoutState,
+    rng: Pcg64Mcg,
     result: ServerResult,
 }
 
@@ -145,6 +158,8 @@ impl SimServer {
             last_command: [None; NUM_ROBOTS],
             pause: None,
             frame: 0,
+            dropout: DropoutState::default(),
+            rng: Pcg64Mcg::seed_from_u64(settings.seed),
             result: ServerResult {
                 goals_yellow: 0,
                 goals_blue: 0,
@@ -158,6 +173,7 @@ impl SimServer {
                 placements: 0,
                 placements_refused: 0,
                 bad_datagrams: 0,
+                frames_with_gaps: 0,
                 finished: false,
             },
         })
@@ -218,7 +234,11 @@ impl SimServer {
             self.read_placements(&mut buf).map_err(failed("reading placements"))?;
             self.step().map_err(failed("publishing a referee call"))?;
             self.frame += 1;
-            let vision = self.environment().encode_to_vec();
+            let missing = self.dropout.next(&self.settings.vision_dropout, &mut self.rng);
+            if missing.contains(&true) {
+                self.result.frames_with_gaps += 1;
+            }
+            let vision = self.environment(&missing).encode_to_vec();
             self.tx.send_to(&vision, self.settings.vision).map_err(failed("publishing vision"))?;
             let due = started + frame_wall.mul_f64(self.frame as f64);
             if let Some(wait) = due.checked_duration_since(Instant::now()) {

@@ -1,4 +1,5 @@
-//! The simulator server's placements as VSSReferee checks them: colliding ones refused, others kept.
+//! The simulator server's placements as VSSReferee checks them (colliding ones refused, others
+//! kept), and the frames it publishes without the objects a simulated camera lost.
 
 use super::*;
 use crate::net::vssref::{Frame, Robot};
@@ -16,6 +17,8 @@ fn server() -> SimServer {
         referee_config: RefereeConfig::default(),
         command_timeout_frames: 6,
         placement_frames: 0,
+        vision_dropout: Dropout::OFF,
+        seed: 0,
     })
     .unwrap()
 }
@@ -52,4 +55,20 @@ fn placements_apart_are_kept() {
     s.place(&Pause { restart, frames_left: 0, placed: [Some(yellow), None] });
     assert_eq!(s.result.placements_refused, 0);
     assert!((s.physics.robots()[1].pos - Vec2::new(-0.30, 0.2)).norm() < 1e-6);
+}
+
+#[test]
+fn a_lost_object_is_left_out_of_the_published_frame() {
+    let s = server();
+    let whole = s.environment(&[false; crate::sim::dropout::OBJECTS]).frame.unwrap();
+    assert!(whole.ball.is_some());
+    assert_eq!((whole.robots_yellow.len(), whole.robots_blue.len()), (3, 3));
+    let mut missing = [false; crate::sim::dropout::OBJECTS];
+    missing[0] = true;
+    missing[1 + 4] = true;
+    let gaps = s.environment(&missing).frame.unwrap();
+    assert!(gaps.ball.is_none());
+    assert_eq!(gaps.robots_yellow, whole.robots_yellow);
+    let blue_ids: Vec<u32> = gaps.robots_blue.iter().map(|r| r.robot_id).collect();
+    assert_eq!(blue_ids, [0, 2], "blue's robot 1 (slot 4) is left out");
 }
