@@ -8,7 +8,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::{ActionKind, EpisodeSeeds, VisionGaps, env_config, info_dict, parse_opponent};
+use crate::{ActionKind, EpisodeSeeds, env_config, info_dict, parse_opponent};
 
 /// The learner's colour, as Python sees it.
 pub fn color_name(color: TeamColor) -> &'static str {
@@ -53,9 +53,8 @@ impl Env {
         vision_dropout: f32,
         vision_gap_frames: f32,
     ) -> PyResult<Env> {
-        let gaps = VisionGaps { fraction: vision_dropout, mean_gap_frames: vision_gap_frames };
         Ok(Env {
-            config: env_config(episode, half_secs, decision_frames, gaps)?,
+            config: env_config(episode, half_secs, decision_frames, vision_dropout, vision_gap_frames)?,
             opponent: parse_opponent(opponent)?,
             action: ActionKind::parse(action)?,
             env: None,

@@ -101,17 +101,15 @@ pub fn continuous_formation(action: &[f32]) -> PyResult<Formation> {
     }
 }
 
-/// Objects missing from the simulated vision, as the Python constructors take them.
-#[derive(Clone, Copy, Debug)]
-pub struct VisionGaps {
-    /// Fraction of frames each object is missing from (0: never).
-    pub fraction: f32,
-    /// Mean length of a gap, frames.
-    pub mean_gap_frames: f32,
-}
-
-/// The environment settings the Python constructors take.
-pub fn env_config(episode: &str, half_secs: f32, decision_frames: u32, gaps: VisionGaps) -> PyResult<EnvConfig> {
+/// The environment settings the Python constructors take: each object missing from the fraction
+/// `vision_dropout` of the frames, in gaps of `vision_gap_frames` on average.
+pub fn env_config(
+    episode: &str,
+    half_secs: f32,
+    decision_frames: u32,
+    vision_dropout: f32,
+    vision_gap_frames: f32,
+) -> PyResult<EnvConfig> {
     let episode = match episode {
         "match" => EpisodeLength::Match,
         "half" => EpisodeLength::Half,
@@ -123,7 +121,7 @@ pub fn env_config(episode: &str, half_secs: f32, decision_frames: u32, gaps: Vis
     if decision_frames == 0 {
         return Err(PyValueError::new_err("decision_frames must be at least 1"));
     }
-    let vision_dropout = Dropout { fraction: gaps.fraction, mean_gap_frames: gaps.mean_gap_frames };
+    let vision_dropout = Dropout { fraction: vision_dropout, mean_gap_frames: vision_gap_frames };
     vision_dropout.check().map_err(PyValueError::new_err)?;
     Ok(EnvConfig { half_secs, episode, decision_frames, vision_dropout, ..EnvConfig::default() })
 }

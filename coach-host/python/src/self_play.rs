@@ -8,7 +8,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::{ActionKind, EpisodeSeeds, VisionGaps, env_config, info_dict};
+use crate::{ActionKind, EpisodeSeeds, env_config, info_dict};
 
 type Observations<'py> = (Bound<'py, PyArray1<f32>>, Bound<'py, PyArray1<f32>>);
 
@@ -34,9 +34,8 @@ impl SelfPlay {
         vision_dropout: f32,
         vision_gap_frames: f32,
     ) -> PyResult<SelfPlay> {
-        let gaps = VisionGaps { fraction: vision_dropout, mean_gap_frames: vision_gap_frames };
         Ok(SelfPlay {
-            config: env_config(episode, half_secs, decision_frames, gaps)?,
+            config: env_config(episode, half_secs, decision_frames, vision_dropout, vision_gap_frames)?,
             action: ActionKind::parse(action)?,
             env: None,
             seeds: EpisodeSeeds::default(),

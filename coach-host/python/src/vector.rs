@@ -15,8 +15,7 @@ use rayon::prelude::*;
 
 use crate::env::color_name;
 use crate::{
-    ActionKind, EpisodeSeeds, VisionGaps, continuous_formation, discrete_formation, env_config, parse_opponent,
-    terms_pairs,
+    ActionKind, EpisodeSeeds, continuous_formation, discrete_formation, env_config, parse_opponent, terms_pairs,
 };
 
 /// How many reward terms `step` writes per sub-environment.
@@ -128,12 +127,7 @@ impl VecEnv {
             .build()
             .map_err(|e| PyValueError::new_err(format!("cannot start the environment threads: {e}")))?;
         Ok(VecEnv {
-            config: env_config(
-                episode,
-                half_secs,
-                decision_frames,
-                VisionGaps { fraction: vision_dropout, mean_gap_frames: vision_gap_frames },
-            )?,
+            config: env_config(episode, half_secs, decision_frames, vision_dropout, vision_gap_frames)?,
             opponent: parse_opponent(opponent)?,
             action: ActionKind::parse(action)?,
             num_envs,
