@@ -92,7 +92,8 @@ struct PlayArgs {
     /// List every referee call of each match.
     #[arg(long)]
     events: bool,
-    /// Record the match to FILE (with several matches, match of seed S goes to FILE-S.EXT).
+    /// Record the match to FILE (with several matches, match of seed S goes to FILE-S.EXT). A
+    /// recording replays with coach-core's vision hold, so it takes no other --vision-hold-ms.
     #[arg(long, value_name = "FILE")]
     record: Option<std::path::PathBuf>,
     /// Play on the physics in FILE (JSON, or TOML if it ends in .toml): any `PhysicsConfig` field,
@@ -134,10 +135,6 @@ enum BenchWhat {
     Radio(crate::radio::bench::BenchRadioArgs),
     /// `coach run`'s loop over loopback: vision datagram in → command datagram out.
     Run(crate::run::bench::RunBenchArgs),
-}
-
-fn match_config(seed: u64, half_secs: f32) -> MatchConfig {
-    MatchConfig { seed, referee: RefereeConfig { half_secs, ..RefereeConfig::default() }, ..MatchConfig::default() }
 }
 
 /// The physics a `--physics` file describes: JSON, or TOML when its name ends in `.toml`.
@@ -207,7 +204,7 @@ fn play(args: &PlayArgs) -> Result<()> {
     let yellow = args.yellow.clone().unwrap_or(default_yellow);
     let blue = args.blue.clone().unwrap_or(default_blue);
     let physics = args.physics.as_deref().map(physics_file).transpose()?.unwrap_or_default();
-    let base = args.vision.apply(MatchConfig { physics, ..MatchConfig::default() }).map_err(anyhow::Error::msg)?;
+    let base = args.vision.apply(MatchConfig { physics, ..MatchConfig::default() }).map_err(crate::run::UsageError)?;
     let match_config =
         |seed, half_secs| MatchConfig { seed, referee: RefereeConfig { half_secs, ..base.referee }, ..base };
     let bar = if args.matches > 1 && !args.json {
@@ -290,7 +287,7 @@ fn bench_sim(matches: u32, half_secs: f32, json: bool, rsim: Option<&std::path::
     for i in 0..matches {
         let yellow = TeamSpec::Fixed(coach_core::formation::Formation::BALANCED);
         let blue = TeamSpec::Fixed(coach_core::formation::Formation::HEAVILY_OFFENSIVE);
-        let r = game::play(match_config(u64::from(i), half_secs), yellow.build(), blue.build());
+        let r = game::play(MatchConfig::timed(u64::from(i), half_secs), yellow.build(), blue.build());
         frames += r.frames;
         sim_seconds += r.sim_seconds;
     }

@@ -27,7 +27,6 @@ use self::card::RunFacts;
 use crate::figures::{self, EpisodeEntry};
 pub use crate::outcome::{MatchOutcome, top_formations};
 use crate::sim::game::{self, MatchConfig, MatchResult};
-use crate::sim::referee::RefereeConfig;
 use crate::team::TeamSpec;
 use crate::vision_args::VisionArgs;
 
@@ -62,7 +61,7 @@ pub struct EvalArgs {
     #[command(flatten)]
     pub vision: VisionArgs,
     /// One JSON object per (policy, opponent) on standard output instead of the tables, each
-    /// with the summary's fields and `policy`.
+    /// with the summary's fields and `policy` (and `vision`, when not the default).
     #[arg(long)]
     pub json: bool,
     /// Also write `eval.json` (every match) and each policy's figures into this directory.
@@ -159,11 +158,6 @@ fn outcome(result: &MatchResult, policy_yellow: bool) -> MatchOutcome {
         penalties,
         formation_frames: result.formation_frames[side].to_vec(),
     }
-}
-
-/// The match of seed `seed` with halves of `half_secs`, the rest as every evaluation plays it.
-pub fn eval_match(seed: u64, half_secs: f32) -> MatchConfig {
-    MatchConfig { seed, referee: RefereeConfig { half_secs, ..RefereeConfig::default() }, ..MatchConfig::default() }
 }
 
 /// Plays `matches` matches of `policy` against `opponent`: match `i` is `first` with seed
@@ -337,8 +331,8 @@ fn print_table(args: &EvalArgs, run: &PolicyRun) {
     }
 }
 
-/// Runs `coach eval`. Everything that can be refused (the logs, the cards) is read before the
-/// first match.
+/// Runs `coach eval`. Everything that can be refused (the vision flags, the logs, the cards) is
+/// checked before the first match.
 pub fn run(args: &EvalArgs) -> Result<()> {
     if args.opponents.is_empty() {
         bail!("name at least one opponent");
@@ -346,7 +340,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
     if game::last_seed(args.seed, args.matches).is_none() {
         bail!("--seed {} with --matches {} runs past the largest seed, {}", args.seed, args.matches, u64::MAX);
     }
-    let first = args.vision.apply(eval_match(args.seed, args.half_secs)).map_err(anyhow::Error::msg)?;
+    let first = args.vision.apply(MatchConfig::timed(args.seed, args.half_secs)).map_err(crate::run::UsageError)?;
     let mut runs = prepare(args)?;
     let total = u64::from(args.matches) * args.opponents.len() as u64 * runs.len() as u64;
     let bar = if args.json { ProgressBar::hidden() } else { ProgressBar::new(total) };
@@ -383,6 +377,9 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             for (s, _) in &run.results {
                 let mut v = serde_json::to_value(s)?;
                 v["policy"] = Value::String(run.spec.to_string());
+                if !args.vision.is_default() {
+                    v["vision"] = args.vision.facts_json();
+                }
                 println!("{}", serde_json::to_string(&v)?);
             }
         }

@@ -1,8 +1,11 @@
-//! The command-line flags of simulated vision that `coach play` and `coach eval` share: objects
-//! missing from frames ([`Dropout`]) and how long the teams' vision hold bridges them.
+//! The command-line flags of simulated vision: objects missing from frames ([`DropoutArgs`],
+//! shared by `coach play`, `coach eval` and `coach sim-server`) and, for the commands whose teams
+//! play in-process, how long the teams' vision hold bridges them ([`VisionArgs`]).
 //!
 //! Left at their defaults they describe the match every committed figure was measured on: no
 //! object ever missing, coach-core's hold ([`HOLD_US`]), and [`VisionArgs::is_default`] is true.
+//! A fraction outside 0..=0.9 or a gap under one frame is refused by the parser (exit code 2); a
+//! fraction gaps of that length cannot reach, by [`DropoutArgs::dropout`].
 
 use coach_core::vision_hold::HOLD_US;
 use serde_json::{Value, json};
@@ -10,18 +13,48 @@ use serde_json::{Value, json};
 use crate::sim::dropout::Dropout;
 use crate::sim::game::MatchConfig;
 
-/// Simulated vision: dropout and the hold.
+/// Objects missing from simulated vision, in gaps.
 #[derive(Clone, Copy, Debug, PartialEq, clap::Args)]
-pub struct VisionArgs {
+pub struct DropoutArgs {
     /// Fraction of frames each object (the ball, every robot) is missing from vision, in gaps, as
     /// a camera loses them (0: never; at most 0.9).
-    #[arg(long, default_value_t = 0.0, value_name = "FRACTION")]
+    #[arg(long, default_value_t = 0.0, value_name = "FRACTION", value_parser = fraction)]
     pub vision_dropout: f32,
     /// Mean length of those gaps, frames (at least 1).
-    #[arg(long, default_value_t = Dropout::OFF.mean_gap_frames, value_name = "FRAMES")]
+    #[arg(long, default_value_t = Dropout::OFF.mean_gap_frames, value_name = "FRAMES", value_parser = gap_frames)]
     pub vision_gap_frames: f32,
-    /// Longest gap the teams' vision hold bridges, ms (0: none). A recording replays with
-    /// coach-core's hold, so --record takes only that one.
+}
+
+impl DropoutArgs {
+    /// No object ever missing.
+    pub const OFF: DropoutArgs =
+        DropoutArgs { vision_dropout: Dropout::OFF.fraction, vision_gap_frames: Dropout::OFF.mean_gap_frames };
+
+    /// The dropout the flags ask for, refused (with the reason) when it cannot be played.
+    pub fn dropout(&self) -> Result<Dropout, String> {
+        let dropout = self.unchecked();
+        dropout.check()?;
+        Ok(dropout)
+    }
+
+    /// Whether no object is ever missing.
+    pub fn is_off(&self) -> bool {
+        self.unchecked().is_off()
+    }
+
+    fn unchecked(&self) -> Dropout {
+        Dropout { fraction: self.vision_dropout, mean_gap_frames: self.vision_gap_frames }
+    }
+}
+
+/// Simulated vision for teams that play in-process: dropout and the teams' hold.
+#[derive(Clone, Copy, Debug, PartialEq, clap::Args)]
+pub struct VisionArgs {
+    /// Objects missing from vision.
+    #[command(flatten)]
+    pub gaps: DropoutArgs,
+    /// Longest gap the teams' vision hold bridges, ms (0: none; default coach-core's, as `coach
+    /// run`).
     #[arg(long, default_value_t = HOLD_US / 1000)]
     pub vision_hold_ms: u64,
 }
@@ -34,18 +67,7 @@ impl Default for VisionArgs {
 
 impl VisionArgs {
     /// The default match's vision: nothing missing, coach-core's hold.
-    pub const DEFAULT: VisionArgs = VisionArgs {
-        vision_dropout: Dropout::OFF.fraction,
-        vision_gap_frames: Dropout::OFF.mean_gap_frames,
-        vision_hold_ms: HOLD_US / 1000,
-    };
-
-    /// The dropout the flags ask for, refused (with the reason) when it cannot be played.
-    pub fn dropout(&self) -> Result<Dropout, String> {
-        let dropout = Dropout { fraction: self.vision_dropout, mean_gap_frames: self.vision_gap_frames };
-        dropout.check()?;
-        Ok(dropout)
-    }
+    pub const DEFAULT: VisionArgs = VisionArgs { gaps: DropoutArgs::OFF, vision_hold_ms: HOLD_US / 1000 };
 
     /// The hold in microseconds.
     pub fn hold_us(&self) -> u64 {
@@ -54,13 +76,12 @@ impl VisionArgs {
 
     /// Whether the flags describe the default match: nothing missing and coach-core's hold.
     pub fn is_default(&self) -> bool {
-        Dropout { fraction: self.vision_dropout, mean_gap_frames: self.vision_gap_frames }.is_off()
-            && self.hold_us() == HOLD_US
+        self.gaps.is_off() && self.hold_us() == HOLD_US
     }
 
     /// `config` with this dropout and hold, or the reason the dropout cannot be played.
     pub fn apply(&self, config: MatchConfig) -> Result<MatchConfig, String> {
-        Ok(MatchConfig { vision_dropout: self.dropout()?, vision_hold_us: self.hold_us(), ..config })
+        Ok(MatchConfig { vision_dropout: self.gaps.dropout()?, vision_hold_us: self.hold_us(), ..config })
     }
 
     /// What an evaluation records of the vision: `null` for the default match, else the dropout
@@ -70,24 +91,41 @@ impl VisionArgs {
             return Value::Null;
         }
         json!({
-            "dropout_fraction": decimal(self.vision_dropout),
-            "mean_gap_frames": decimal(self.vision_gap_frames),
+            "dropout_fraction": decimal(self.gaps.vision_dropout),
+            "mean_gap_frames": decimal(self.gaps.vision_gap_frames),
             "hold_ms": self.vision_hold_ms,
         })
     }
 
     /// One line for tables and reports: empty for the default match.
     pub fn describe(&self) -> String {
+        let hold = format!("the teams' vision hold {} ms", self.vision_hold_ms);
         if self.is_default() {
-            return String::new();
+            String::new()
+        } else if self.gaps.is_off() {
+            format!("nothing missing from vision, {hold}")
+        } else {
+            format!(
+                "each object missing from vision in {:.1} % of frames (gaps of {} frames on average), {hold}",
+                self.gaps.vision_dropout * 100.0,
+                self.gaps.vision_gap_frames,
+            )
         }
-        format!(
-            "each object missing from vision in {:.1} % of frames (gaps of {} frames on average), held for {} ms",
-            self.vision_dropout * 100.0,
-            self.vision_gap_frames,
-            self.vision_hold_ms
-        )
     }
+}
+
+fn fraction(text: &str) -> Result<f32, String> {
+    let v: f32 = text.parse().map_err(|_| format!("'{text}' is not a fraction"))?;
+    if (0.0..=Dropout::MAX_FRACTION).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{text} is outside 0..={}", Dropout::MAX_FRACTION))
+    }
+}
+
+fn gap_frames(text: &str) -> Result<f32, String> {
+    let v: f32 = text.parse().map_err(|_| format!("'{text}' is not a number of frames"))?;
+    if v.is_finite() && v >= 1.0 { Ok(v) } else { Err(format!("{text} frames: a gap lasts at least 1 frame")) }
 }
 
 /// `x` as the decimal it was typed as (0.05, not 0.05000000074505806).
@@ -98,6 +136,10 @@ fn decimal(x: f32) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn lossy(fraction: f32, gap: f32) -> VisionArgs {
+        VisionArgs { gaps: DropoutArgs { vision_dropout: fraction, vision_gap_frames: gap }, ..VisionArgs::DEFAULT }
+    }
 
     #[test]
     fn the_defaults_are_the_default_match() {
@@ -110,7 +152,7 @@ mod tests {
 
     #[test]
     fn dropout_or_another_hold_is_applied_and_recorded() {
-        let args = VisionArgs { vision_dropout: 0.05, vision_gap_frames: 4.0, ..VisionArgs::default() };
+        let args = lossy(0.05, 4.0);
         let config = args.apply(MatchConfig::default()).expect("a reachable dropout");
         assert_eq!(config.vision_dropout, Dropout { fraction: 0.05, mean_gap_frames: 4.0 });
         assert_eq!(config.vision_hold_us, HOLD_US);
@@ -121,12 +163,20 @@ mod tests {
         assert!(!unheld.is_default());
         assert_eq!(unheld.apply(MatchConfig::default()).map(|c| c.vision_hold_us), Ok(0));
         assert_eq!(unheld.facts_json()["hold_ms"], json!(0));
+        assert_eq!(unheld.describe(), "nothing missing from vision, the teams' vision hold 0 ms");
     }
 
     #[test]
     fn an_unplayable_dropout_is_refused() {
-        let args = VisionArgs { vision_dropout: 0.8, vision_gap_frames: 2.0, ..VisionArgs::default() };
-        let refusal = args.apply(MatchConfig::default()).expect_err("0.8 cannot be reached in gaps of 2");
+        let refusal = lossy(0.8, 2.0).apply(MatchConfig::default()).expect_err("0.8 cannot be reached in gaps of 2");
         assert!(refusal.contains("cannot be reached"), "{refusal}");
+        assert_eq!(fraction("0.9"), Ok(0.9));
+        for bad in ["0.95", "-0.1", "NaN", "some"] {
+            assert!(fraction(bad).is_err(), "{bad}");
+        }
+        assert_eq!(gap_frames("1"), Ok(1.0));
+        for bad in ["0.5", "inf", "NaN"] {
+            assert!(gap_frames(bad).unwrap_err().contains("frame"), "{bad}");
+        }
     }
 }

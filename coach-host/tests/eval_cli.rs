@@ -185,8 +185,14 @@ fn vision_dropout_is_played_and_written_where_the_evaluation_goes() {
     stdout(&coach(&[&base[..], &["--update-card"]].concat()));
     let plain: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("m.json")).unwrap()).unwrap();
     assert!(plain["evaluation"].get("vision").is_none(), "the default vision is not written: {plain}");
-    let err = stderr(&coach(&[&base[..], &["--vision-dropout", "0.95", "--out", out.to_str().unwrap()]].concat()), 1);
+    let refused = dir.join("refused");
+    let err =
+        stderr(&coach(&[&base[..], &["--vision-dropout", "0.95", "--out", refused.to_str().unwrap()]].concat()), 2);
     assert!(err.contains("outside 0..=0.9"), "{err}");
+    let unreachable = ["--vision-dropout", "0.8", "--vision-gap-frames", "2", "--out", refused.to_str().unwrap()];
+    let err = stderr(&coach(&[&base[..], &unreachable[..]].concat()), 2);
+    assert!(err.contains("cannot be reached"), "{err}");
+    assert!(!refused.exists(), "nothing is written for a refused request");
 }
 
 #[test]

@@ -16,7 +16,7 @@ fn coach(args: &[&str]) -> Output {
 
 #[test]
 fn command_line_mistakes_exit_with_code_2_and_one_line() {
-    let cases: [&[&str]; 8] = [
+    let cases: [&[&str]; 7] = [
         &["run", "--team", "red", "--policy", "balanced", "--commands", "firasim"],
         &["run", "--team", "yellow", "--policy", "balanced"],
         &["run", "--team", "yellow", "--policy", "nobody", "--commands", "firasim"],
@@ -24,13 +24,22 @@ fn command_line_mistakes_exit_with_code_2_and_one_line() {
         &["run", "--config", "/nonexistent/coach-run.toml", "--commands", "firasim"],
         &["run", "--team", "blue", "--policy", "balanced", "--radio", "serial:"],
         &["sim-server", "--vision", "vssref"],
-        &["sim-server", "--vision-dropout", "0.95"],
     ];
     for args in cases {
         let out = coach(args);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
         assert_eq!(stderr.trim().lines().count(), 1, "{args:?}: {stderr}");
+    }
+    for (args, says) in [
+        (&["sim-server", "--vision-dropout", "0.95"][..], "outside 0..=0.9"),
+        (&["sim-server", "--vision-dropout", "0.8", "--vision-gap-frames", "2"][..], "cannot be reached"),
+        (&["sim-server", "--vision-seed", "3"][..], "--vision-dropout"),
+    ] {
+        let out = coach(args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(says), "{args:?}: {stderr}");
     }
 }
 
@@ -118,7 +127,7 @@ fn held_frames(log: &str) -> u64 {
 #[test]
 fn coach_run_stands_in_for_what_a_lossy_sim_server_leaves_out() {
     let base = 37_000 + (std::process::id() % 500) as u16 * 10;
-    let lossy = ["--vision-dropout", "0.05", "--vision-gap-frames", "3", "--seed", "7"];
+    let lossy = ["--vision-dropout", "0.05", "--vision-gap-frames", "3", "--vision-seed", "7"];
     let (result, logs) = match_against_the_sim_server(base, "20", &lossy);
     assert_eq!(result["finished"], true, "{result}");
     let gaps = result["frames_with_gaps"].as_u64().unwrap();

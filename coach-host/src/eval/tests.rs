@@ -4,6 +4,8 @@
 use super::*;
 use coach_core::formation::Formation;
 
+use crate::vision_args::DropoutArgs;
+
 fn outcome(team: u16, opp: u16, penalties: u16) -> MatchOutcome {
     MatchOutcome {
         seed: 0,
@@ -52,8 +54,8 @@ fn the_json_has_the_documented_fields() {
 fn evaluation_is_reproducible_and_alternates_colours() {
     let bar = ProgressBar::hidden();
     let policy = TeamSpec::Fixed("DAA".parse().unwrap());
-    let a = play_against(&policy, &TeamSpec::BallCoach, 4, eval_match(5, 5.0), &bar);
-    let b = play_against(&policy, &TeamSpec::BallCoach, 4, eval_match(5, 5.0), &bar);
+    let a = play_against(&policy, &TeamSpec::BallCoach, 4, MatchConfig::timed(5, 5.0), &bar);
+    let b = play_against(&policy, &TeamSpec::BallCoach, 4, MatchConfig::timed(5, 5.0), &bar);
     assert_eq!(summarize("ball-coach", &a), summarize("ball-coach", &b));
     assert_eq!(a.iter().map(|o| o.policy_yellow).collect::<Vec<_>>(), vec![true, false, true, false]);
     let frames: u32 = a[0].formation_frames.iter().sum();
@@ -63,17 +65,20 @@ fn evaluation_is_reproducible_and_alternates_colours() {
 }
 
 #[test]
-fn the_vision_of_the_first_match_is_every_matchs() {
+fn every_match_plays_the_first_matchs_vision() {
     let bar = ProgressBar::hidden();
     let play = |vision: VisionArgs| {
-        let first = vision.apply(eval_match(8, 20.0)).expect("a reachable dropout");
-        let outcomes = play_against(&TeamSpec::BallCoach, &TeamSpec::Fixed(Formation::BALANCED), 2, first, &bar);
-        serde_json::to_string(&outcomes).expect("outcomes serialise")
+        let first = vision.apply(MatchConfig::timed(8, 20.0)).expect("a reachable dropout");
+        let outcomes = play_against(&TeamSpec::BallCoach, &TeamSpec::Fixed(Formation::BALANCED), 3, first, &bar);
+        outcomes.iter().map(|o| serde_json::to_string(o).expect("an outcome serialises")).collect::<Vec<_>>()
     };
-    let lossy = VisionArgs { vision_dropout: 0.3, vision_gap_frames: 5.0, vision_hold_ms: 0 };
-    let (whole, gaps) = (play(VisionArgs::DEFAULT), play(lossy));
-    assert_ne!(whole, gaps, "unbridged gaps change what the ball coach plays");
-    assert_eq!(play(lossy), gaps, "the same dropout plays the same matches");
+    let gaps = DropoutArgs { vision_dropout: 0.3, vision_gap_frames: 5.0 };
+    let lossy = VisionArgs { gaps, vision_hold_ms: 0 };
+    let (whole, unheld) = (play(VisionArgs::DEFAULT), play(lossy));
+    for (i, (w, u)) in whole.iter().zip(&unheld).enumerate() {
+        assert_ne!(w, u, "match {i}: unbridged gaps change what the ball coach plays");
+    }
+    assert_eq!(play(lossy), unheld, "the same dropout plays the same matches");
 }
 
 #[test]

@@ -67,6 +67,13 @@ impl Default for MatchConfig {
     }
 }
 
+impl MatchConfig {
+    /// The default match with seed `seed` and halves of `half_secs`.
+    pub fn timed(seed: u64, half_secs: f32) -> MatchConfig {
+        MatchConfig { seed, referee: RefereeConfig { half_secs, ..RefereeConfig::default() }, ..MatchConfig::default() }
+    }
+}
+
 /// How a finished (or stopped) match went.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct MatchResult {

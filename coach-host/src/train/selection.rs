@@ -19,9 +19,10 @@ use indicatif::ProgressBar;
 use serde::{Deserialize, Serialize};
 
 use super::error::{Result, TrainError};
-use crate::eval::{eval_match, play_against, summarize};
+use crate::eval::{play_against, summarize};
 use crate::learned::OwnedMlp;
 use crate::model::spec::MlpSpec;
+use crate::sim::game::MatchConfig;
 use crate::team::{LearnedSpec, TeamSpec};
 
 /// How a run picks the network it ships.
@@ -129,7 +130,7 @@ pub fn play_trial(
         .iter()
         .map(|opponent| {
             let outcomes =
-                play_against(&learner, opponent, config.matches, eval_match(config.seed, half_secs), &hidden);
+                play_against(&learner, opponent, config.matches, MatchConfig::timed(config.seed, half_secs), &hidden);
             let s = summarize(&opponent.to_string(), &outcomes);
             (s.opponent, s.team_mean - s.opp_mean)
         })

@@ -21,6 +21,8 @@ class Env:
         action: str = "discrete",
         half_secs: float = 300.0,
         decision_frames: int = 60,
+        vision_dropout: float = 0.0,
+        vision_gap_frames: float = 3.0,
     ) -> None: ...
     def reset(self, seed: Optional[int] = None) -> npt.NDArray[np.float32]: ...
     def step(self, action: int | npt.NDArray[np.float32]) -> tuple[npt.NDArray[np.float32], float, bool, Info]: ...
@@ -40,6 +42,8 @@ class VecEnv:
         half_secs: float = 300.0,
         decision_frames: int = 60,
         threads: int = 0,
+        vision_dropout: float = 0.0,
+        vision_gap_frames: float = 3.0,
     ) -> None: ...
     def reset(self, obs: npt.NDArray[np.float32], seed: Optional[int] = None) -> None: ...
     def step(
@@ -56,7 +60,13 @@ class VecEnv:
 
 class SelfPlay:
     def __init__(
-        self, episode: str = "match", action: str = "discrete", half_secs: float = 300.0, decision_frames: int = 60
+        self,
+        episode: str = "match",
+        action: str = "discrete",
+        half_secs: float = 300.0,
+        decision_frames: int = 60,
+        vision_dropout: float = 0.0,
+        vision_gap_frames: float = 3.0,
     ) -> None: ...
     def reset(self, seed: Optional[int] = None) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]: ...
     def step(

@@ -7,8 +7,8 @@ use tracing::info;
 
 use super::super::socket::{self, parse_endpoint};
 use super::{SimServer, SimServerSettings};
-use crate::sim::dropout::Dropout;
 use crate::sim::referee::RefereeConfig;
+use crate::vision_args::DropoutArgs;
 
 /// `coach sim-server` flags.
 #[derive(Debug, clap::Args)]
@@ -38,16 +38,12 @@ pub struct SimServerArgs {
     /// plays like by default) never does.
     #[arg(long)]
     pub swap_at_half: bool,
-    /// Fraction of frames each object (the ball, every robot) is left out of the published
-    /// vision, in gaps, as a camera loses them (0: never, as FIRASim; at most 0.9).
-    #[arg(long, default_value_t = 0.0, value_name = "FRACTION")]
-    pub vision_dropout: f32,
-    /// Mean length of those gaps, frames (at least 1).
-    #[arg(long, default_value_t = Dropout::OFF.mean_gap_frames, value_name = "FRAMES")]
-    pub vision_gap_frames: f32,
-    /// Seed of the dropout's draws.
-    #[arg(long, default_value_t = 0)]
-    pub seed: u64,
+    /// Objects left out of the published vision (none by default, as FIRASim).
+    #[command(flatten)]
+    pub gaps: DropoutArgs,
+    /// Seed of the draws that decide which objects are left out (with --vision-dropout only).
+    #[arg(long, default_value_t = 0, requires = "vision_dropout")]
+    pub vision_seed: u64,
     /// Print the result as one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -58,8 +54,7 @@ pub fn settings(args: &SimServerArgs) -> Result<SimServerSettings, crate::run::U
     let endpoint = |text: &str, scheme: &str, default| {
         parse_endpoint(text, scheme, default).map_err(|e| crate::run::UsageError(e.to_string()))
     };
-    let vision_dropout = Dropout { fraction: args.vision_dropout, mean_gap_frames: args.vision_gap_frames };
-    vision_dropout.check().map_err(crate::run::UsageError)?;
+    let vision_dropout = args.gaps.dropout().map_err(crate::run::UsageError)?;
     Ok(SimServerSettings {
         vision: endpoint(&args.vision, "firasim", socket::FIRASIM_VISION)?,
         commands: endpoint(&args.commands, "firasim", socket::FIRASIM_COMMANDS)?,
@@ -75,7 +70,7 @@ pub fn settings(args: &SimServerArgs) -> Result<SimServerSettings, crate::run::U
         command_timeout_frames: 30,
         placement_frames: 30,
         vision_dropout,
-        seed: args.seed,
+        dropout_seed: args.vision_seed,
     })
 }
 
@@ -91,14 +86,18 @@ pub fn command(args: &SimServerArgs) -> Result<()> {
         println!("{}", serde_json::to_string(&r)?);
     } else {
         println!(
-            "sim-server: yellow {} × {} blue | penalties {}–{} | free balls {} | {} frames ({} with objects left out), {:.0} s of match in {:.1} s | {} command packets, {} placements, {} bad datagrams{}",
+            "sim-server: yellow {} × {} blue | penalties {}–{} | free balls {} | {} frames{}, {:.0} s of match in {:.1} s | {} command packets, {} placements, {} bad datagrams{}",
             r.goals_yellow,
             r.goals_blue,
             r.penalties_yellow,
             r.penalties_blue,
             r.free_balls,
             r.frames,
-            r.frames_with_gaps,
+            if settings.vision_dropout.is_off() {
+                String::new()
+            } else {
+                format!(" ({} with objects left out)", r.frames_with_gaps)
+            },
             r.match_seconds,
             r.wall_seconds,
             r.command_packets,

@@ -78,8 +78,8 @@ pub struct SimServerSettings {
     pub placement_frames: u32,
     /// Objects left out of the published frames, in gaps, as a camera loses them.
     pub vision_dropout: Dropout,
-    /// Seed of the dropout's draws.
-    pub seed: u64,
+    /// Seed of the draws that decide which objects are left out.
+    pub dropout_seed: u64,
 }
 
 /// How the served match went.
@@ -159,7 +159,7 @@ impl SimServer {
             pause: None,
             frame: 0,
             dropout: DropoutState::default(),
-            rng: Pcg64Mcg::seed_from_u64(settings.seed),
+            rng: Pcg64Mcg::seed_from_u64(settings.dropout_seed),
             result: ServerResult {
                 goals_yellow: 0,
                 goals_blue: 0,

@@ -18,7 +18,7 @@ fn server() -> SimServer {
         command_timeout_frames: 6,
         placement_frames: 0,
         vision_dropout: Dropout::OFF,
-        seed: 0,
+        dropout_seed: 0,
     })
     .unwrap()
 }
