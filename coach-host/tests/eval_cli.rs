@@ -127,12 +127,18 @@ fn eval_out_with_report_and_logs_writes_the_figures_and_the_report() {
     }
 }
 
-#[test]
-fn eval_update_card_fills_the_evaluation_and_keeps_the_other_fields() {
-    let dir = dir("card");
+/// A seeded random model `dir/m.onnx` with `card` as its card; returns its spec.
+fn model_with_card(dir: &Path, card: &serde_json::Value) -> String {
     let model = dir.join("m.onnx");
     let model_arg = model.to_str().unwrap();
     stdout(&coach(&["model", "random", "--mapping", "q", "--seed", "4", "-o", model_arg]));
+    std::fs::write(dir.join("m.json"), serde_json::to_string_pretty(card).unwrap()).unwrap();
+    format!("onnx:{model_arg}")
+}
+
+#[test]
+fn eval_update_card_fills_the_evaluation_and_keeps_the_other_fields() {
+    let dir = dir("card");
     let card = serde_json::json!({
         "name": "m",
         "algorithm": "ddqn",
@@ -140,9 +146,8 @@ fn eval_update_card_fills_the_evaluation_and_keeps_the_other_fields() {
         "training": { "episodes": 7, "seed": 4, "command": "coach train ddqn" },
         "evaluation": null,
     });
-    std::fs::write(dir.join("m.json"), serde_json::to_string_pretty(&card).unwrap()).unwrap();
+    let policy = model_with_card(&dir, &card);
     let out = dir.join("out");
-    let policy = format!("onnx:{model_arg}");
     let args = ["eval", "--policy", &policy, "--opponents", "balanced", "--matches", "2", "--half-secs", "5", "--out"];
     stdout(&coach(&[&args[..], &[out.to_str().unwrap(), "--report", "--update-card"]].concat()));
     let after: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("m.json")).unwrap()).unwrap();
@@ -162,12 +167,8 @@ fn eval_update_card_fills_the_evaluation_and_keeps_the_other_fields() {
 #[test]
 fn vision_dropout_is_played_and_written_where_the_evaluation_goes() {
     let dir = dir("vision");
-    let model = dir.join("m.onnx");
-    let model_arg = model.to_str().unwrap();
-    stdout(&coach(&["model", "random", "--mapping", "q", "--seed", "4", "-o", model_arg]));
-    let card = serde_json::json!({ "name": "m", "algorithm": "ddqn", "evaluation": null });
-    std::fs::write(dir.join("m.json"), serde_json::to_string_pretty(&card).unwrap()).unwrap();
-    let (out, policy) = (dir.join("out"), format!("onnx:{model_arg}"));
+    let policy = model_with_card(&dir, &serde_json::json!({ "name": "m", "algorithm": "ddqn", "evaluation": null }));
+    let out = dir.join("out");
     let base = ["eval", "--policy", &policy, "--opponents", "balanced", "--matches", "2", "--half-secs", "5"];
     let vision = ["--vision-dropout", "0.1", "--vision-gap-frames", "4"];
     let table = stdout(&coach(&[&base[..], &vision[..]].concat()));
