@@ -377,9 +377,7 @@ pub fn run(args: &EvalArgs) -> Result<()> {
             for (s, _) in &run.results {
                 let mut v = serde_json::to_value(s)?;
                 v["policy"] = Value::String(run.spec.to_string());
-                if !args.vision.is_default() {
-                    v["vision"] = args.vision.facts_json();
-                }
+                args.vision.record_in(&mut v);
                 println!("{}", serde_json::to_string(&v)?);
             }
         }

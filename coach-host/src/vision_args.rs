@@ -97,6 +97,14 @@ impl VisionArgs {
         })
     }
 
+    /// Adds [`VisionArgs::facts_json`] to `doc` as its `"vision"` field, unless this is the
+    /// default match (whose records stay as they always were).
+    pub fn record_in(&self, doc: &mut Value) {
+        if !self.is_default() {
+            doc["vision"] = self.facts_json();
+        }
+    }
+
     /// One line for tables and reports: empty for the default match.
     pub fn describe(&self) -> String {
         let hold = format!("the teams' vision hold {} ms", self.vision_hold_ms);

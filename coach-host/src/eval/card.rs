@@ -102,9 +102,7 @@ pub fn evaluation_json(
         "colours": "policy yellow in even matches, blue in odd ones",
         "opponents": opponents,
     });
-    if !run.vision.is_default() {
-        evaluation["vision"] = run.vision.facts_json();
-    }
+    run.vision.record_in(&mut evaluation);
     Ok(evaluation)
 }
 

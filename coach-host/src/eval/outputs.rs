@@ -38,9 +38,7 @@ fn write_matches(dir: &Path, facts: &RunFacts<'_>, runs: &[PolicyRun]) -> Result
         "half_secs": facts.half_secs,
         "policies": policies,
     });
-    if !facts.vision.is_default() {
-        doc["vision"] = facts.vision.facts_json();
-    }
+    facts.vision.record_in(&mut doc);
     let path = dir.join(MATCHES_FILE);
     std::fs::write(&path, serde_json::to_string_pretty(&doc)? + "\n")
         .with_context(|| format!("writing {}", path.display()))?;
