@@ -1,17 +1,21 @@
 //! The command-line flags of simulated vision: objects missing from frames ([`DropoutArgs`],
 //! shared by `coach play`, `coach eval` and `coach sim-server`) and, for the commands whose teams
-//! play in-process, how long the teams' vision hold bridges them ([`VisionArgs`]).
+//! play in-process, how late frames reach the teams and how long the teams' vision hold bridges
+//! a gap ([`VisionArgs`]).
 //!
 //! Left at their defaults they describe the match every committed figure was measured on: no
-//! object ever missing, coach-core's hold ([`HOLD_US`]), and [`VisionArgs::is_default`] is true.
-//! A fraction outside 0..=0.9 or a gap under one frame is refused by the parser (exit code 2); a
-//! fraction gaps of that length cannot reach, by [`DropoutArgs::dropout`].
+//! object ever missing, no latency, coach-core's hold ([`HOLD_US`]), and
+//! [`VisionArgs::is_default`] is true. A fraction outside 0..=0.9, a gap under one frame or a
+//! latency over [`MAX_LATENCY_FRAMES`] is refused by the parser (exit code 2); a fraction gaps of
+//! that length cannot reach, by [`DropoutArgs::dropout`].
 
 use coach_core::vision_hold::HOLD_US;
 use serde_json::{Value, json};
 
 use crate::sim::dropout::Dropout;
 use crate::sim::game::MatchConfig;
+use crate::sim::latency::MAX_LATENCY_FRAMES;
+use crate::sim::referee::RefereeConfig;
 
 /// Objects missing from simulated vision, in gaps.
 #[derive(Clone, Copy, Debug, PartialEq, clap::Args)]
@@ -47,12 +51,16 @@ impl DropoutArgs {
     }
 }
 
-/// Simulated vision for teams that play in-process: dropout and the teams' hold.
+/// Simulated vision for teams that play in-process: dropout, latency and the teams' hold.
 #[derive(Clone, Copy, Debug, PartialEq, clap::Args)]
 pub struct VisionArgs {
     /// Objects missing from vision.
     #[command(flatten)]
     pub gaps: DropoutArgs,
+    /// Frames between the camera taking a frame and the teams receiving it (0: none; a frame is
+    /// 1/60 s; at most 60).
+    #[arg(long, default_value_t = 0, value_name = "FRAMES", value_parser = latency_frames)]
+    pub vision_latency_frames: u32,
     /// Longest gap the teams' vision hold bridges, ms (0: none; default coach-core's, as `coach
     /// run`).
     #[arg(long, default_value_t = HOLD_US / 1000)]
@@ -67,25 +75,32 @@ impl Default for VisionArgs {
 
 impl VisionArgs {
     /// The default match's vision: nothing missing, coach-core's hold.
-    pub const DEFAULT: VisionArgs = VisionArgs { gaps: DropoutArgs::OFF, vision_hold_ms: HOLD_US / 1000 };
+    pub const DEFAULT: VisionArgs =
+        VisionArgs { gaps: DropoutArgs::OFF, vision_latency_frames: 0, vision_hold_ms: HOLD_US / 1000 };
 
     /// The hold in microseconds.
     pub fn hold_us(&self) -> u64 {
         self.vision_hold_ms.saturating_mul(1000)
     }
 
-    /// Whether the flags describe the default match: nothing missing and coach-core's hold.
+    /// Whether the flags describe the default match: nothing missing, no latency and
+    /// coach-core's hold.
     pub fn is_default(&self) -> bool {
-        self.gaps.is_off() && self.hold_us() == HOLD_US
+        self.gaps.is_off() && self.vision_latency_frames == 0 && self.hold_us() == HOLD_US
     }
 
-    /// `config` with this dropout and hold, or the reason the dropout cannot be played.
+    /// `config` with this dropout, latency and hold, or the reason the dropout cannot be played.
     pub fn apply(&self, config: MatchConfig) -> Result<MatchConfig, String> {
-        Ok(MatchConfig { vision_dropout: self.gaps.dropout()?, vision_hold_us: self.hold_us(), ..config })
+        Ok(MatchConfig {
+            vision_dropout: self.gaps.dropout()?,
+            vision_latency_frames: self.vision_latency_frames,
+            vision_hold_us: self.hold_us(),
+            ..config
+        })
     }
 
-    /// What an evaluation records of the vision: `null` for the default match, else the dropout
-    /// and the hold.
+    /// What an evaluation records of the vision: `null` for the default match, else the dropout,
+    /// the latency and the hold.
     pub fn facts_json(&self) -> Value {
         if self.is_default() {
             return Value::Null;
@@ -93,6 +108,7 @@ impl VisionArgs {
         json!({
             "dropout_fraction": decimal(self.gaps.vision_dropout),
             "mean_gap_frames": decimal(self.gaps.vision_gap_frames),
+            "latency_frames": self.vision_latency_frames,
             "hold_ms": self.vision_hold_ms,
         })
     }
@@ -107,18 +123,26 @@ impl VisionArgs {
 
     /// One line for tables and reports: empty for the default match.
     pub fn describe(&self) -> String {
-        let hold = format!("the teams' vision hold {} ms", self.vision_hold_ms);
         if self.is_default() {
-            String::new()
-        } else if self.gaps.is_off() {
-            format!("nothing missing from vision, {hold}")
+            return String::new();
+        }
+        let missing = if self.gaps.is_off() {
+            "nothing missing from vision".to_string()
         } else {
             format!(
-                "each object missing from vision in {:.1} % of frames (gaps of {} frames on average), {hold}",
+                "each object missing from vision in {:.1} % of frames (gaps of {} frames on average)",
                 self.gaps.vision_dropout * 100.0,
                 self.gaps.vision_gap_frames,
             )
-        }
+        };
+        let late = match self.vision_latency_frames {
+            0 => String::new(),
+            frames => {
+                let ms = f64::from(frames) * f64::from(RefereeConfig::default().frame_dt) * 1000.0;
+                format!(", frames reaching the teams {frames} frames ({ms:.0} ms) late")
+            }
+        };
+        format!("{missing}{late}, the teams' vision hold {} ms", self.vision_hold_ms)
     }
 }
 
@@ -134,6 +158,16 @@ fn fraction(text: &str) -> Result<f32, String> {
 fn gap_frames(text: &str) -> Result<f32, String> {
     let v: f32 = text.parse().map_err(|_| format!("'{text}' is not a number of frames"))?;
     if v.is_finite() && v >= 1.0 { Ok(v) } else { Err(format!("{text} frames: a gap lasts at least 1 frame")) }
+}
+
+/// Parses a vision latency, frames: a whole number up to [`MAX_LATENCY_FRAMES`].
+pub fn latency_frames(text: &str) -> Result<u32, String> {
+    let v: u32 = text.parse().map_err(|_| format!("'{text}' is not a whole number of frames"))?;
+    if v <= MAX_LATENCY_FRAMES {
+        Ok(v)
+    } else {
+        Err(format!("{text} frames is more than the longest latency, {MAX_LATENCY_FRAMES} frames"))
+    }
 }
 
 /// `x` as the decimal it was typed as (0.05, not 0.05000000074505806).
@@ -172,6 +206,24 @@ mod tests {
         assert_eq!(unheld.apply(MatchConfig::default()).map(|c| c.vision_hold_us), Ok(0));
         assert_eq!(unheld.facts_json()["hold_ms"], json!(0));
         assert_eq!(unheld.describe(), "nothing missing from vision, the teams' vision hold 0 ms");
+    }
+
+    #[test]
+    fn a_latency_is_applied_recorded_and_described() {
+        let late = VisionArgs { vision_latency_frames: 2, ..VisionArgs::DEFAULT };
+        assert!(!late.is_default());
+        assert_eq!(late.apply(MatchConfig::default()).map(|c| c.vision_latency_frames), Ok(2));
+        assert_eq!(late.facts_json()["latency_frames"], json!(2));
+        assert_eq!(late.facts_json()["dropout_fraction"], json!(0.0));
+        assert_eq!(
+            late.describe(),
+            "nothing missing from vision, frames reaching the teams 2 frames (33 ms) late, the teams' vision hold 100 ms"
+        );
+        assert_eq!(latency_frames("0"), Ok(0));
+        assert_eq!(latency_frames("60"), Ok(60));
+        for bad in ["61", "-1", "1.5", "some"] {
+            assert!(latency_frames(bad).unwrap_err().contains("frames"), "{bad}");
+        }
     }
 
     #[test]

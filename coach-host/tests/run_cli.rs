@@ -1,7 +1,8 @@
 //! `coach run` and `coach sim-server` as processes: command-line mistakes exit with code 2 and
 //! one line, and two `coach run` processes play a short match against `coach sim-server` over
 //! loopback multicast, with our referee's calls, placements and goals, and with objects the
-//! server leaves out of its frames, which each `coach run` stands in for.
+//! server leaves out of its frames, which each `coach run` stands in for, and with frames it
+//! publishes late.
 //!
 //! Each test uses its own ports (from the process id), so parallel runs do not share a stream.
 
@@ -35,6 +36,7 @@ fn command_line_mistakes_exit_with_code_2_and_one_line() {
         (&["sim-server", "--vision-dropout", "0.95"][..], "outside 0..=0.9"),
         (&["sim-server", "--vision-dropout", "0.8", "--vision-gap-frames", "2"][..], "cannot be reached"),
         (&["sim-server", "--vision-seed", "3"][..], "--vision-dropout"),
+        (&["sim-server", "--vision-latency-frames", "61"][..], "longest latency, 60 frames"),
     ] {
         let out = coach(args);
         let stderr = String::from_utf8_lossy(&out.stderr);
@@ -137,5 +139,18 @@ fn coach_run_stands_in_for_what_a_lossy_sim_server_leaves_out() {
     for log in &logs {
         let held = held_frames(log);
         assert!(held > 0 && held <= frames, "{held} held frames of {frames}: {log}");
+    }
+}
+
+#[test]
+fn two_coach_runs_play_a_late_sim_server_to_full_time() {
+    let base = 43_000 + (std::process::id() % 500) as u16 * 10;
+    let (result, logs) = match_against_the_sim_server(base, "20", &["--vision-latency-frames", "3"]);
+    assert_eq!(result["finished"], true, "{result}");
+    assert!(result["placements"].as_u64().unwrap() >= 2, "both teams answered the kick-off: {result}");
+    assert!(result["command_packets"].as_u64().unwrap() > 300, "the teams kept playing: {result}");
+    assert_eq!(result["bad_datagrams"], 0, "{result}");
+    for log in &logs {
+        assert_eq!(held_frames(log), 0, "a late stream lacks nothing: {log}");
     }
 }

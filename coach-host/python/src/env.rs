@@ -41,9 +41,11 @@ impl Env {
 impl Env {
     /// `opponent` as on the command line; `episode` "match" or "half"; `action` "discrete" or
     /// "continuous"; each object missing from `vision_dropout` of the frames in gaps of
-    /// `vision_gap_frames` on average, bridged by coach-core's vision hold.
+    /// `vision_gap_frames` on average, bridged by coach-core's vision hold; every frame reaching
+    /// the teams `vision_latency_frames` frames after it was taken.
     #[new]
-    #[pyo3(signature = (opponent = "balanced", episode = "match", action = "discrete", half_secs = 300.0, decision_frames = 60, vision_dropout = 0.0, vision_gap_frames = 3.0))]
+    #[pyo3(signature = (opponent = "balanced", episode = "match", action = "discrete", half_secs = 300.0, decision_frames = 60, vision_dropout = 0.0, vision_gap_frames = 3.0, vision_latency_frames = 0))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         opponent: &str,
         episode: &str,
@@ -52,9 +54,17 @@ impl Env {
         decision_frames: u32,
         vision_dropout: f32,
         vision_gap_frames: f32,
+        vision_latency_frames: u32,
     ) -> PyResult<Env> {
         Ok(Env {
-            config: env_config(episode, half_secs, decision_frames, vision_dropout, vision_gap_frames)?,
+            config: env_config(
+                episode,
+                half_secs,
+                decision_frames,
+                vision_dropout,
+                vision_gap_frames,
+                vision_latency_frames,
+            )?,
             opponent: parse_opponent(opponent)?,
             action: ActionKind::parse(action)?,
             env: None,

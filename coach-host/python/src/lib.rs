@@ -102,13 +102,15 @@ pub fn continuous_formation(action: &[f32]) -> PyResult<Formation> {
 }
 
 /// The environment settings the Python constructors take: each object missing from the fraction
-/// `vision_dropout` of the frames, in gaps of `vision_gap_frames` on average.
+/// `vision_dropout` of the frames, in gaps of `vision_gap_frames` on average, and every frame
+/// reaching the teams `vision_latency_frames` frames after it was taken.
 pub fn env_config(
     episode: &str,
     half_secs: f32,
     decision_frames: u32,
     vision_dropout: f32,
     vision_gap_frames: f32,
+    vision_latency_frames: u32,
 ) -> PyResult<EnvConfig> {
     let episode = match episode {
         "match" => EpisodeLength::Match,
@@ -122,8 +124,16 @@ pub fn env_config(
         return Err(PyValueError::new_err("decision_frames must be at least 1"));
     }
     let vision_dropout = Dropout { fraction: vision_dropout, mean_gap_frames: vision_gap_frames };
-    vision_dropout.check().map_err(PyValueError::new_err)?;
-    Ok(EnvConfig { half_secs, episode, decision_frames, vision_dropout, ..EnvConfig::default() })
+    let config = EnvConfig {
+        half_secs,
+        episode,
+        decision_frames,
+        vision_dropout,
+        vision_latency_frames,
+        ..EnvConfig::default()
+    };
+    config.check_playable().map_err(PyValueError::new_err)?;
+    Ok(config)
 }
 
 /// An opponent named as on the command line (`balanced`, `ball-coach`, `formation:GDA`,

@@ -25,7 +25,7 @@ pub struct SelfPlay {
 impl SelfPlay {
     /// `episode` "match" or "half"; `action` "discrete" or "continuous" for both teams.
     #[new]
-    #[pyo3(signature = (episode = "match", action = "discrete", half_secs = 300.0, decision_frames = 60, vision_dropout = 0.0, vision_gap_frames = 3.0))]
+    #[pyo3(signature = (episode = "match", action = "discrete", half_secs = 300.0, decision_frames = 60, vision_dropout = 0.0, vision_gap_frames = 3.0, vision_latency_frames = 0))]
     fn new(
         episode: &str,
         action: &str,
@@ -33,9 +33,17 @@ impl SelfPlay {
         decision_frames: u32,
         vision_dropout: f32,
         vision_gap_frames: f32,
+        vision_latency_frames: u32,
     ) -> PyResult<SelfPlay> {
         Ok(SelfPlay {
-            config: env_config(episode, half_secs, decision_frames, vision_dropout, vision_gap_frames)?,
+            config: env_config(
+                episode,
+                half_secs,
+                decision_frames,
+                vision_dropout,
+                vision_gap_frames,
+                vision_latency_frames,
+            )?,
             action: ActionKind::parse(action)?,
             env: None,
             seeds: EpisodeSeeds::default(),

@@ -72,15 +72,20 @@ def test_bad_input_raises_value_error_not_a_crash(short):
         cont.step(np.array([np.nan, 0.0, 0.0], dtype=np.float32))
 
 
+def _three_steps_against_ball_coach(short, **vision):
+    """The observations of a short episode's first three decisions against ball-coach."""
+    env = gymnasium.make("CoachRL-v0", opponent="ball-coach", **short, **vision)
+    obs, _ = env.reset(seed=3)
+    out = [obs.copy()]
+    for k in range(3):
+        obs, reward, terminated, truncated, info = env.step(k)
+        out.append(obs.copy())
+    return np.stack(out)
+
+
 def test_vision_dropout_changes_the_episode_and_an_unreachable_one_is_refused(short):
     def play(**vision):
-        env = gymnasium.make("CoachRL-v0", opponent="ball-coach", **short, **vision)
-        obs, _ = env.reset(seed=3)
-        out = [obs.copy()]
-        for k in range(3):
-            obs, reward, terminated, truncated, info = env.step(k)
-            out.append(obs.copy())
-        return np.stack(out)
+        return _three_steps_against_ball_coach(short, **vision)
 
     gaps = play(vision_dropout=0.3, vision_gap_frames=5)
     assert np.array_equal(play(vision_dropout=0.3, vision_gap_frames=5), gaps)
@@ -92,6 +97,24 @@ def test_vision_dropout_changes_the_episode_and_an_unreachable_one_is_refused(sh
         coach_rl.CoachRLVectorEnv(num_envs=2, vision_dropout=0.8, vision_gap_frames=2)
     with pytest.raises(ValueError, match="at least 1 frame"):
         coach_rl.parallel_env(vision_dropout=0.1, vision_gap_frames=0.5)
+
+
+def test_vision_latency_changes_the_episode_and_too_long_a_one_is_refused(short):
+    def play(**vision):
+        return _three_steps_against_ball_coach(short, **vision)
+
+    late = play(vision_latency_frames=3)
+    assert np.array_equal(play(vision_latency_frames=3), late)
+    assert not np.array_equal(play(), late), "the teams play on frames taken 3 frames before"
+    assert np.array_equal(play(vision_latency_frames=0), play())
+    with pytest.raises(ValueError, match="longest latency, 60 frames"):
+        gymnasium.make("CoachRL-v0", vision_latency_frames=61)
+    with pytest.raises(ValueError, match="longest latency"):
+        coach_rl.CoachRLVectorEnv(num_envs=2, vision_latency_frames=100)
+    with pytest.raises(ValueError, match="longest latency"):
+        coach_rl.parallel_env(vision_latency_frames=61)
+    with pytest.raises(OverflowError):
+        gymnasium.make("CoachRL-v0", vision_latency_frames=-1)
 
 
 def test_a_shipped_compiled_model_plays_as_the_opponent(short):

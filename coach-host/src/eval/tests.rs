@@ -73,7 +73,7 @@ fn every_match_plays_the_first_matchs_vision() {
         outcomes.iter().map(|o| serde_json::to_string(o).expect("an outcome serialises")).collect::<Vec<_>>()
     };
     let gaps = DropoutArgs { vision_dropout: 0.3, vision_gap_frames: 5.0 };
-    let lossy = VisionArgs { gaps, vision_hold_ms: 0 };
+    let lossy = VisionArgs { gaps, vision_hold_ms: 0, ..VisionArgs::DEFAULT };
     let (whole, unheld) = (play(VisionArgs::DEFAULT), play(lossy));
     for (i, (w, u)) in whole.iter().zip(&unheld).enumerate() {
         assert_ne!(w, u, "match {i}: unbridged gaps change what the ball coach plays");

@@ -7,8 +7,8 @@
 //! both teams with coach-core's placements; a new half starts both coach loops over, as
 //! `coach run` does at the referee's second-half call. Vision
 //! carries seeded Gaussian noise, as a camera does, so matches with different seeds differ, and
-//! may lose objects for a few frames ([`Dropout`]); the teams see it through coach-core's
-//! [`VisionHold`], as `coach run` does. The
+//! may lose objects for a few frames ([`Dropout`]) and reach the teams some frames late
+//! ([`DelayLine`]); the teams see it through coach-core's [`VisionHold`], as `coach run` does. The
 //! whole trajectory is folded into a 64-bit FNV-1a digest: the same seed and the same binary give
 //! the same digest.
 
@@ -28,6 +28,7 @@ use serde::Serialize;
 
 use super::dropout::{Dropout, DropoutState};
 use super::judging::{self, color_index};
+use super::latency::DelayLine;
 use super::physics::{NUM_ROBOTS, Physics, PhysicsConfig};
 use super::realism::{Realism, RealismTracker};
 use super::referee::{Event, Referee, RefereeConfig, Restart};
@@ -51,6 +52,9 @@ pub struct MatchConfig {
     /// How long the teams' vision hold stands in for a missing object, microseconds (coach-core's
     /// [`HOLD_US`], as `coach run`; 0 for none).
     pub vision_hold_us: u64,
+    /// Frames between the camera taking a frame and the teams receiving it (0, the default: the
+    /// frame it is taken; at most [`MAX_LATENCY_FRAMES`](super::latency::MAX_LATENCY_FRAMES)).
+    pub vision_latency_frames: u32,
 }
 
 impl Default for MatchConfig {
@@ -63,6 +67,7 @@ impl Default for MatchConfig {
             vision_heading_sd: 0.01,
             vision_dropout: Dropout::OFF,
             vision_hold_us: HOLD_US,
+            vision_latency_frames: 0,
         }
     }
 }
@@ -169,8 +174,9 @@ pub struct TeamFrameView {
 pub struct FrameView<'a> {
     /// Number of the frame, from 0.
     pub frame: u64,
-    /// The vision frame (absolute frame) as the camera gave it; the teams saw it through their
-    /// vision hold, which stands in for what it lacks.
+    /// The vision frame (absolute frame) as it reached the teams (taken
+    /// [`MatchConfig::vision_latency_frames`] earlier); they saw it through their vision hold,
+    /// which stands in for what it lacks.
     pub raw: &'a RawFrame,
     /// Yellow, then blue.
     pub teams: [TeamFrameView; 2],
@@ -188,7 +194,9 @@ pub struct Match {
     digest: Digest,
     formation_frames: [[u32; 27]; 2],
     started: Instant,
+    /// The frame the teams were given this frame.
     last_raw: RawFrame,
+    delay: DelayLine<RawFrame>,
     /// `last_raw` with the hold's stand-ins, when it lacks something the hold has.
     given: Option<RawFrame>,
     hold: VisionHold,
@@ -219,6 +227,7 @@ impl Match {
             formation_frames: [[0; 27]; 2],
             started: Instant::now(),
             last_raw: RawFrame::default(),
+            delay: DelayLine::default(),
             given: None,
             hold: VisionHold::new(config.vision_hold_us),
             dropout: DropoutState::default(),
@@ -229,7 +238,7 @@ impl Match {
             team.reset();
         }
         m.apply(Restart { kicker: Some(TeamColor::Yellow), situation: Situation::KickOff }, true);
-        m.last_raw = m.vision();
+        m.last_raw = m.delivered();
         m.fill_gaps();
         m
     }
@@ -271,13 +280,23 @@ impl Match {
         raw
     }
 
+    /// The camera's frame of now, passed through the delay line: the frame the teams receive (the
+    /// first one taken, until one is due).
+    fn delivered(&mut self) -> RawFrame {
+        let taken = self.vision();
+        match self.delay.pass(self.config.vision_latency_frames, taken) {
+            Some(due) => due,
+            None => self.delay.oldest().cloned().unwrap_or_default(),
+        }
+    }
+
     /// The frame the teams are given for `last_raw`: the hold's stand-ins put in.
     fn fill_gaps(&mut self) {
         let now_us = frame_time_us(self.frames, self.config.referee.frame_dt);
         self.given = self.hold.fill(now_us, &self.last_raw).map(|f| f.frame);
     }
 
-    /// The last vision frame (absolute frame), as the camera gave it.
+    /// The last vision frame (absolute frame), as it reached the teams.
     pub fn raw_frame(&self) -> &RawFrame {
         &self.last_raw
     }
@@ -314,7 +333,7 @@ impl Match {
     /// Rearranges the field by hand (tests and scripted situations), then refreshes vision.
     pub fn arrange(&mut self, place: impl FnOnce(&mut Physics)) {
         place(&mut self.physics);
-        self.last_raw = self.vision();
+        self.last_raw = self.delivered();
         self.fill_gaps();
     }
 
@@ -380,7 +399,7 @@ impl Match {
         if let Some(r) = restart {
             self.apply(r, false);
         }
-        let next = self.vision();
+        let next = self.delivered();
         let seen = std::mem::replace(&mut self.last_raw, next);
         self.fill_gaps();
         self.fold_digest();

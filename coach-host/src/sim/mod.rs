@@ -5,6 +5,7 @@ pub mod area_play;
 pub mod dropout;
 pub mod game;
 pub mod judging;
+pub mod latency;
 pub mod physics;
 pub mod probe;
 pub mod probe_figures;

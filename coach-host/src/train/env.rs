@@ -28,6 +28,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::sim::dropout::Dropout;
 use crate::sim::game::{Match, MatchConfig};
+use crate::sim::latency::MAX_LATENCY_FRAMES;
 use crate::sim::referee::RefereeConfig;
 use crate::team::{Team, TeamSpec};
 
@@ -60,6 +61,14 @@ pub struct EnvConfig {
     /// that pick the network shipped play without it.
     #[serde(default, skip_serializing_if = "Dropout::is_off")]
     pub vision_dropout: Dropout,
+    /// Frames between the camera taking a frame of a training match and both teams receiving it
+    /// (0 when absent; at most [`MAX_LATENCY_FRAMES`]). The trials play without it.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub vision_latency_frames: u32,
+}
+
+fn is_zero(frames: &u32) -> bool {
+    *frames == 0
 }
 
 impl Default for EnvConfig {
@@ -71,6 +80,7 @@ impl Default for EnvConfig {
             reward: RewardWeights::default(),
             vision_position_sd: MatchConfig::default().vision_position_sd,
             vision_dropout: Dropout::OFF,
+            vision_latency_frames: 0,
         }
     }
 }
@@ -86,14 +96,27 @@ impl EpisodeLength {
 }
 
 impl EnvConfig {
-    /// Refuses what cannot be played (a vision dropout [`Dropout::check`] refuses) or a trained
+    /// Refuses a vision that cannot be played: a dropout [`Dropout::check`] refuses, or a latency
+    /// over [`MAX_LATENCY_FRAMES`].
+    pub fn check_playable(&self) -> Result<(), String> {
+        self.vision_dropout.check()?;
+        if self.vision_latency_frames > MAX_LATENCY_FRAMES {
+            return Err(format!(
+                "vision_latency_frames is {}, more than the longest latency, {MAX_LATENCY_FRAMES} frames",
+                self.vision_latency_frames
+            ));
+        }
+        Ok(())
+    }
+
+    /// Refuses what cannot be played ([`EnvConfig::check_playable`]) or a trained
     /// model could not be deployed with. Every team, `coach run` included, plays coach-core's
     /// coach loop at its default decision interval
     /// ([`DECISION_INTERVAL`](coach_core::coach::DECISION_INTERVAL) frames), and a model does
     /// not carry another: one trained at a different interval would be played at one it never
     /// saw.
     pub fn check_deployable(&self) -> Result<(), String> {
-        self.vision_dropout.check()?;
+        self.check_playable()?;
         let deployed = coach_core::coach::DECISION_INTERVAL;
         if self.decision_frames as usize == deployed {
             Ok(())
@@ -112,6 +135,7 @@ impl EnvConfig {
             referee: RefereeConfig { half_secs: self.half_secs, ..RefereeConfig::default() },
             vision_position_sd: self.vision_position_sd,
             vision_dropout: self.vision_dropout,
+            vision_latency_frames: self.vision_latency_frames,
             ..MatchConfig::default()
         };
         (match_config, CoachConfig { decision_interval: self.decision_frames, ..CoachConfig::default() })

@@ -23,6 +23,7 @@ class Env:
         decision_frames: int = 60,
         vision_dropout: float = 0.0,
         vision_gap_frames: float = 3.0,
+        vision_latency_frames: int = 0,
     ) -> None: ...
     def reset(self, seed: Optional[int] = None) -> npt.NDArray[np.float32]: ...
     def step(self, action: int | npt.NDArray[np.float32]) -> tuple[npt.NDArray[np.float32], float, bool, Info]: ...
@@ -44,6 +45,7 @@ class VecEnv:
         threads: int = 0,
         vision_dropout: float = 0.0,
         vision_gap_frames: float = 3.0,
+        vision_latency_frames: int = 0,
     ) -> None: ...
     def reset(self, obs: npt.NDArray[np.float32], seed: Optional[int] = None) -> None: ...
     def step(
@@ -67,6 +69,7 @@ class SelfPlay:
         decision_frames: int = 60,
         vision_dropout: float = 0.0,
         vision_gap_frames: float = 3.0,
+        vision_latency_frames: int = 0,
     ) -> None: ...
     def reset(self, seed: Optional[int] = None) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]: ...
     def step(

@@ -8,7 +8,8 @@ Matches end only by the clock, so an episode ends with ``truncated`` and never `
 The learner plays yellow for even episode seeds and blue for odd ones. With ``vision_dropout``
 each object (ball, robot) is missing from that fraction of the vision frames, in gaps of
 ``vision_gap_frames`` on average, and both teams bridge the gaps with coach-core's vision hold,
-as ``coach play --vision-dropout`` does.
+as ``coach play --vision-dropout`` does. With ``vision_latency_frames`` every frame reaches both
+teams that many frames after it was taken, as ``coach play --vision-latency-frames`` plays.
 """
 
 from typing import Any, Optional
@@ -35,11 +36,19 @@ class CoachRLEnv(gymnasium.Env):
         decision_frames: int = 60,
         vision_dropout: float = 0.0,
         vision_gap_frames: float = 3.0,
+        vision_latency_frames: int = 0,
     ):
         check_render_mode(render_mode, self.metadata["render_modes"])
         self.render_mode = render_mode
         self._native = _native.Env(
-            opponent, episode, action, half_secs, decision_frames, vision_dropout, vision_gap_frames
+            opponent,
+            episode,
+            action,
+            half_secs,
+            decision_frames,
+            vision_dropout,
+            vision_gap_frames,
+            vision_latency_frames,
         )
         self.observation_space = observation_space()
         self.action_space = action_space(action)

@@ -43,12 +43,22 @@ class CoachRLVectorEnv(gymnasium.vector.VectorEnv):
         render_mode: Optional[str] = None,
         vision_dropout: float = 0.0,
         vision_gap_frames: float = 3.0,
+        vision_latency_frames: int = 0,
     ):
         if render_mode is not None:
             raise ValueError("the vector environment does not render; use CoachRL-v0 with render_mode='rgb_array'")
         self.num_envs = num_envs
         self._native = _native.VecEnv(
-            num_envs, opponent, episode, action, half_secs, decision_frames, threads, vision_dropout, vision_gap_frames
+            num_envs,
+            opponent,
+            episode,
+            action,
+            half_secs,
+            decision_frames,
+            threads,
+            vision_dropout,
+            vision_gap_frames,
+            vision_latency_frames,
         )
         self.single_observation_space = observation_space()
         self.single_action_space = action_space(action)

@@ -44,6 +44,10 @@ pub struct SimServerArgs {
     /// Seed of the draws that decide which objects are left out (with --vision-dropout only).
     #[arg(long, default_value_t = 0, requires = "vision_dropout")]
     pub vision_seed: u64,
+    /// Frames between the server taking a vision frame and publishing it (0: none, as FIRASim;
+    /// a frame is 1/60 s of match; at most 60).
+    #[arg(long, default_value_t = 0, value_name = "FRAMES", value_parser = crate::vision_args::latency_frames)]
+    pub vision_latency_frames: u32,
     /// Print the result as one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -71,6 +75,7 @@ pub fn settings(args: &SimServerArgs) -> Result<SimServerSettings, crate::run::U
         placement_frames: 30,
         vision_dropout,
         dropout_seed: args.vision_seed,
+        vision_latency_frames: args.vision_latency_frames,
     })
 }
 
@@ -86,7 +91,7 @@ pub fn command(args: &SimServerArgs) -> Result<()> {
         println!("{}", serde_json::to_string(&r)?);
     } else {
         println!(
-            "sim-server: yellow {} × {} blue | penalties {}–{} | free balls {} | {} frames{}, {:.0} s of match in {:.1} s | {} command packets, {} placements, {} bad datagrams{}",
+            "sim-server: yellow {} × {} blue | penalties {}–{} | free balls {} | {} frames{}{}, {:.0} s of match in {:.1} s | {} command packets, {} placements, {} bad datagrams{}",
             r.goals_yellow,
             r.goals_blue,
             r.penalties_yellow,
@@ -97,6 +102,10 @@ pub fn command(args: &SimServerArgs) -> Result<()> {
                 String::new()
             } else {
                 format!(" ({} with objects left out)", r.frames_with_gaps)
+            },
+            match settings.vision_latency_frames {
+                0 => String::new(),
+                late => format!(" published {late} frames late"),
             },
             r.match_seconds,
             r.wall_seconds,

@@ -8,7 +8,9 @@
 //! 2. steps the physics and lets our referee judge the frame;
 //! 3. publishes the `Environment` (with our referee's goal counters, which FIRASim leaves 0),
 //!    without the objects a simulated camera lost in this frame
-//!    ([`SimServerSettings::vision_dropout`]; off by default, as FIRASim sends every object).
+//!    ([`SimServerSettings::vision_dropout`]; off by default, as FIRASim sends every object),
+//!    or, with a latency ([`SimServerSettings::vision_latency_frames`]; none by default), the frame
+//!    taken that many frames before, as a real camera's frames reach the teams late.
 //!
 //! A restart our referee calls is published as a `VSSRef_Command`; play then stands still for
 //! [`SimServerSettings::placement_frames`] frames while the teams send their `VSSRef_Placement`s;
@@ -35,6 +37,7 @@ use super::socket::{self, MAX_DATAGRAM};
 use super::vssref::{Half, VssRefPlacement};
 use crate::sim::dropout::{Dropout, DropoutState};
 use crate::sim::judging;
+use crate::sim::latency::DelayLine;
 use crate::sim::physics::{NUM_ROBOTS, Physics, PhysicsConfig};
 use crate::sim::referee::{self as sim_referee, Referee, RefereeConfig};
 
@@ -80,6 +83,8 @@ pub struct SimServerSettings {
     pub vision_dropout: Dropout,
     /// Seed of the draws that decide which objects are left out.
     pub dropout_seed: u64,
+    /// Frames between a frame being taken and its publication (0: the frame it is taken).
+    pub vision_latency_frames: u32,
 }
 
 /// How the served match went.
@@ -95,7 +100,7 @@ pub struct ServerResult {
     pub penalties_blue: u16,
     /// Free balls.
     pub free_balls: u16,
-    /// Frames published.
+    /// Frames played (each published, [`SimServerSettings::vision_latency_frames`] later).
     pub frames: u64,
     /// Match seconds played.
     pub match_seconds: f32,
@@ -136,6 +141,8 @@ pub struct SimServer {
     frame: u64,
     dropout: DropoutState,
     rng: Pcg64Mcg,
+    /// Encoded vision frames taken but not yet published.
+    delay: DelayLine<Vec<u8>>,
     result: ServerResult,
 }
 
@@ -160,6 +167,7 @@ impl SimServer {
             frame: 0,
             dropout: DropoutState::default(),
             rng: Pcg64Mcg::seed_from_u64(settings.dropout_seed),
+            delay: DelayLine::default(),
             result: ServerResult {
                 goals_yellow: 0,
                 goals_blue: 0,
@@ -219,6 +227,20 @@ impl SimServer {
         Ok(())
     }
 
+    /// Takes this frame's vision, without the objects the camera lost, and publishes the frame
+    /// due now (this one, unless there is a latency).
+    fn publish_vision(&mut self) -> io::Result<()> {
+        let missing = self.dropout.next(&self.settings.vision_dropout, &mut self.rng);
+        if missing.contains(&true) {
+            self.result.frames_with_gaps += 1;
+        }
+        let taken = self.environment(&missing).encode_to_vec();
+        if let Some(due) = self.delay.pass(self.settings.vision_latency_frames, taken) {
+            self.tx.send_to(&due, self.settings.vision)?;
+        }
+        Ok(())
+    }
+
     /// Serves the match until full time or until `stop` is set.
     pub fn run(&mut self, stop: &AtomicBool) -> Result<ServerResult, ServeError> {
         let failed = |what: &'static str| move |cause| ServeError { what, cause };
@@ -234,12 +256,7 @@ impl SimServer {
             self.read_placements(&mut buf).map_err(failed("reading placements"))?;
             self.step().map_err(failed("publishing a referee call"))?;
             self.frame += 1;
-            let missing = self.dropout.next(&self.settings.vision_dropout, &mut self.rng);
-            if missing.contains(&true) {
-                self.result.frames_with_gaps += 1;
-            }
-            let vision = self.environment(&missing).encode_to_vec();
-            self.tx.send_to(&vision, self.settings.vision).map_err(failed("publishing vision"))?;
+            self.publish_vision().map_err(failed("publishing vision"))?;
             let due = started + frame_wall.mul_f64(self.frame as f64);
             if let Some(wait) = due.checked_duration_since(Instant::now()) {
                 std::thread::sleep(wait);

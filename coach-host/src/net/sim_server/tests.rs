@@ -1,5 +1,6 @@
 //! The simulator server's placements as VSSReferee checks them (colliding ones refused, others
-//! kept), and the frames it publishes without the objects a simulated camera lost.
+//! kept), the frames it publishes without the objects a simulated camera lost, and frames
+//! published late.
 
 use super::*;
 use crate::net::vssref::{Frame, Robot};
@@ -19,6 +20,7 @@ fn server() -> SimServer {
         placement_frames: 0,
         vision_dropout: Dropout::OFF,
         dropout_seed: 0,
+        vision_latency_frames: 0,
     })
     .unwrap()
 }
@@ -71,4 +73,29 @@ fn a_lost_object_is_left_out_of_the_published_frame() {
     assert_eq!(gaps.robots_yellow, whole.robots_yellow);
     let blue_ids: Vec<u32> = gaps.robots_blue.iter().map(|r| r.robot_id).collect();
     assert_eq!(blue_ids, [0, 2], "blue's robot 1 (slot 4) is left out");
+}
+
+#[test]
+fn a_late_server_publishes_each_frame_the_latency_after_it_was_taken() {
+    let listener = UdpSocket::bind(SocketAddrV4::new(Ipv4Addr::LOCALHOST, 0)).unwrap();
+    listener.set_read_timeout(Some(Duration::from_millis(200))).unwrap();
+    let std::net::SocketAddr::V4(vision) = listener.local_addr().unwrap() else { unreachable!() };
+    let mut s = server();
+    s.settings.vision = vision;
+    s.settings.vision_latency_frames = 3;
+    let mut published = Vec::new();
+    let mut buf = [0u8; MAX_DATAGRAM];
+    for frame in 0..8 {
+        s.frame = frame;
+        s.publish_vision().unwrap();
+        match listener.recv(&mut buf) {
+            Ok(n) => {
+                let environment = crate::net::fira::Environment::decode(&buf[..n]).unwrap();
+                published.push((frame, environment.step));
+            }
+            Err(e) => assert!(frame < 3, "frame {frame}: {e}"),
+        }
+    }
+    let step = |frame: u64| (frame as f64 * 1000.0 / 60.0).round() as u32;
+    assert_eq!(published, (3..8).map(|f| (f, step(f - 3))).collect::<Vec<_>>(), "each frame 3 frames late");
 }

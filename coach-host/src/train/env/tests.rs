@@ -35,6 +35,26 @@ fn vision_dropout_is_optional_in_a_config_checked_and_played() {
 }
 
 #[test]
+fn vision_latency_is_optional_in_a_config_checked_and_played() {
+    let on_time = serde_json::to_value(EnvConfig::default()).unwrap();
+    assert!(on_time.get("vision_latency_frames").is_none(), "a config without latency is written as before");
+    let mut text = on_time.clone();
+    text["vision_latency_frames"] = serde_json::json!(2);
+    let config: EnvConfig = serde_json::from_value(text).unwrap();
+    assert_eq!(config.vision_latency_frames, 2);
+    assert!(config.check_deployable().is_ok());
+    let (match_config, _) = config.match_and_coach(4);
+    assert_eq!(match_config.vision_latency_frames, 2);
+    let bad = EnvConfig { vision_latency_frames: 61, ..EnvConfig::default() };
+    assert!(bad.check_deployable().unwrap_err().contains("longest latency, 60 frames"));
+    let play = |config: EnvConfig| {
+        let (mut env, _) = CoachEnv::new(EnvConfig { half_secs: 5.0, ..config }, 3, &TeamSpec::BallCoach);
+        (0..3).map(|_| env.step(Formation::OFFENSIVE).obs).collect::<Vec<_>>()
+    };
+    assert_ne!(play(config), play(EnvConfig::default()), "the learner sees late frames");
+}
+
+#[test]
 fn a_whole_match_changes_sides_and_starts_the_learner_over_at_half_time() {
     let config = EnvConfig { half_secs: 10.0, ..EnvConfig::default() };
     assert_eq!(config.episode, EpisodeLength::Match, "whole matches by default");

@@ -1,0 +1,82 @@
+//! Vision latency in simulated matches: a frame reaches the teams the configured number of frames
+//! after the camera took it; a late match is as reproducible as one on time and plays
+//! differently; a recording of one replays identically, since it holds the frames as the teams
+//! received them.
+
+use std::path::{Path, PathBuf};
+
+use coach_core::field::Vec2;
+use coach_host::recording::{self, CheckOutcome};
+use coach_host::sim::game::{self, Match, MatchConfig};
+use coach_host::sim::referee::RefereeConfig;
+use coach_host::team::TeamSpec;
+
+fn config(vision_latency_frames: u32) -> MatchConfig {
+    MatchConfig {
+        seed: 9,
+        referee: RefereeConfig { half_secs: 20.0, ..RefereeConfig::default() },
+        vision_latency_frames,
+        ..MatchConfig::default()
+    }
+}
+
+fn shipped_ddpg() -> TeamSpec {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/ddpg.onnx");
+    format!("onnx:{}", path.display()).parse().expect("the shipped model loads")
+}
+
+fn digest(config: MatchConfig) -> String {
+    game::play(config, shipped_ddpg().build(), TeamSpec::BallCoach.build()).digest
+}
+
+/// Frames the teams are given, after the ball is put far from everyone, before one shows it
+/// there.
+fn frames_until_the_moved_ball_is_seen(latency: u32) -> usize {
+    let moved = Vec2::new(0.55, 0.45);
+    let mut game = Match::new(config(latency), TeamSpec::BallCoach.build(), TeamSpec::BallCoach.build());
+    for _ in 0..5 {
+        game.step();
+    }
+    game.arrange(|p| p.place_ball(moved, Vec2::zeros()));
+    let mut stale = 0;
+    loop {
+        let mut seen = false;
+        game.step_observed(|view| {
+            let ball = view.raw.ball.expect("no dropout: the ball is in every frame");
+            seen = (Vec2::new(ball.x, ball.y) - moved).norm() < 0.02;
+        });
+        if seen {
+            return stale;
+        }
+        stale += 1;
+        assert!(stale <= 60, "the moved ball never reached the teams");
+    }
+}
+
+#[test]
+fn a_frame_reaches_the_teams_the_configured_frames_after_it_was_taken() {
+    for latency in [0, 1, 3, 10] {
+        assert_eq!(frames_until_the_moved_ball_is_seen(latency), latency as usize, "latency {latency}");
+    }
+}
+
+#[test]
+fn a_late_match_is_reproducible_and_plays_differently() {
+    let late = digest(config(2));
+    assert_eq!(late, digest(config(2)));
+    assert_ne!(late, digest(config(0)));
+    assert_ne!(late, digest(config(4)));
+}
+
+#[test]
+fn a_recorded_late_match_replays_identically() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("vision_latency");
+    std::fs::create_dir_all(&dir).expect("scratch directory");
+    let path: PathBuf = dir.join("late.rec");
+    let recorded = recording::play_recorded(&path, config(3), &shipped_ddpg(), &TeamSpec::BallCoach).expect("recorded");
+    let CheckOutcome::Identical(summary) = recording::check_file(&path).expect("checked") else {
+        panic!("the replay of a late match differs");
+    };
+    assert_eq!(summary.frames, recorded.result.frames);
+    assert!(summary.decisions > 0);
+}
