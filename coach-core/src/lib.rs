@@ -11,6 +11,7 @@
 //! | robots | [`robot`] | the differential-drive model, wheel speeds |
 //! | vision | [`world`] | raw frames validated into a world state |
 //! | vision | [`vision_hold`] | short gaps in vision bridged by the last sightings |
+//! | vision | [`vision_lead`] | a late frame's world carried forward to now |
 //! | memory | [`stack`] | the fixed-size frame stack |
 //! | input | [`observation`] | per-frame features and the stacked policy input |
 //! | output | [`formation`] | roles, formations, the 27 actions |
@@ -52,6 +53,7 @@ pub mod side_witness;
 pub mod skills;
 pub mod stack;
 pub mod vision_hold;
+pub mod vision_lead;
 pub mod wire;
 pub mod world;
 

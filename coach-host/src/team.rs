@@ -154,6 +154,12 @@ impl Team {
         self.coach.idle(now_us)
     }
 
+    /// Carries every world it is given `lead_us` forward, for vision that arrives late
+    /// ([`coach_core::vision_lead`]).
+    pub fn set_vision_lead_us(&mut self, lead_us: u64) {
+        self.coach.set_vision_lead_us(lead_us);
+    }
+
     /// A new match or half: the frame stack, formation and policy start over.
     pub fn reset(&mut self) {
         self.coach.reset();

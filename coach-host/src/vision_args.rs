@@ -1,10 +1,10 @@
 //! The command-line flags of simulated vision: objects missing from frames ([`DropoutArgs`],
 //! shared by `coach play`, `coach eval` and `coach sim-server`) and, for the commands whose teams
-//! play in-process, how late frames reach the teams and how long the teams' vision hold bridges
-//! a gap ([`VisionArgs`]).
+//! play in-process, how late frames reach the teams, how far the teams lead them to make up for
+//! it, and how long the teams' vision hold bridges a gap ([`VisionArgs`]).
 //!
 //! Left at their defaults they describe the match every committed figure was measured on: no
-//! object ever missing, no latency, coach-core's hold ([`HOLD_US`]), and
+//! object ever missing, no latency, no lead, coach-core's hold ([`HOLD_US`]), and
 //! [`VisionArgs::is_default`] is true. A fraction outside 0..=0.9, a gap under one frame or a
 //! latency over [`MAX_LATENCY_FRAMES`] is refused by the parser (exit code 2); a fraction gaps of
 //! that length cannot reach, by [`DropoutArgs::dropout`].
@@ -61,6 +61,10 @@ pub struct VisionArgs {
     /// 1/60 s; at most 60).
     #[arg(long, default_value_t = 0, value_name = "FRAMES", value_parser = latency_frames)]
     pub vision_latency_frames: u32,
+    /// How far both teams carry each frame's world forward before acting on it, ms, to make up for
+    /// the latency (0: none; at most 200).
+    #[arg(long, default_value_t = 0, value_name = "MS", value_parser = lead_ms)]
+    pub vision_lead_ms: u64,
     /// Longest gap the teams' vision hold bridges, ms (0: none; default coach-core's, as `coach
     /// run`).
     #[arg(long, default_value_t = HOLD_US / 1000)]
@@ -75,32 +79,37 @@ impl Default for VisionArgs {
 
 impl VisionArgs {
     /// The default match's vision: nothing missing, coach-core's hold.
-    pub const DEFAULT: VisionArgs =
-        VisionArgs { gaps: DropoutArgs::OFF, vision_latency_frames: 0, vision_hold_ms: HOLD_US / 1000 };
+    pub const DEFAULT: VisionArgs = VisionArgs {
+        gaps: DropoutArgs::OFF,
+        vision_latency_frames: 0,
+        vision_lead_ms: 0,
+        vision_hold_ms: HOLD_US / 1000,
+    };
 
     /// The hold in microseconds.
     pub fn hold_us(&self) -> u64 {
         self.vision_hold_ms.saturating_mul(1000)
     }
 
-    /// Whether the flags describe the default match: nothing missing, no latency and
+    /// Whether the flags describe the default match: nothing missing, no latency, no lead and
     /// coach-core's hold.
     pub fn is_default(&self) -> bool {
-        self.gaps.is_off() && self.vision_latency_frames == 0 && self.hold_us() == HOLD_US
+        self.gaps.is_off() && self.vision_latency_frames == 0 && self.vision_lead_ms == 0 && self.hold_us() == HOLD_US
     }
 
-    /// `config` with this dropout, latency and hold, or the reason the dropout cannot be played.
+    /// `config` with this dropout, latency, lead and hold, or the reason the dropout cannot be played.
     pub fn apply(&self, config: MatchConfig) -> Result<MatchConfig, String> {
         Ok(MatchConfig {
             vision_dropout: self.gaps.dropout()?,
             vision_latency_frames: self.vision_latency_frames,
+            vision_lead_us: self.vision_lead_ms.saturating_mul(1000),
             vision_hold_us: self.hold_us(),
             ..config
         })
     }
 
     /// What an evaluation records of the vision: `null` for the default match, else the dropout,
-    /// the latency and the hold.
+    /// the latency, the lead and the hold.
     pub fn facts_json(&self) -> Value {
         if self.is_default() {
             return Value::Null;
@@ -109,6 +118,7 @@ impl VisionArgs {
             "dropout_fraction": decimal(self.gaps.vision_dropout),
             "mean_gap_frames": decimal(self.gaps.vision_gap_frames),
             "latency_frames": self.vision_latency_frames,
+            "lead_ms": self.vision_lead_ms,
             "hold_ms": self.vision_hold_ms,
         })
     }
@@ -142,7 +152,11 @@ impl VisionArgs {
                 format!(", frames reaching the teams {frames} frames ({ms:.0} ms) late")
             }
         };
-        format!("{missing}{late}, the teams' vision hold {} ms", self.vision_hold_ms)
+        let lead = match self.vision_lead_ms {
+            0 => String::new(),
+            ms => format!(", the teams leading each frame by {ms} ms"),
+        };
+        format!("{missing}{late}{lead}, the teams' vision hold {} ms", self.vision_hold_ms)
     }
 }
 
@@ -168,6 +182,12 @@ pub fn latency_frames(text: &str) -> Result<u32, String> {
     } else {
         Err(format!("{text} frames is more than the longest latency, {MAX_LATENCY_FRAMES} frames"))
     }
+}
+
+fn lead_ms(text: &str) -> Result<u64, String> {
+    let v: u64 = text.parse().map_err(|_| format!("'{text}' is not a whole number of milliseconds"))?;
+    let most = coach_core::vision_lead::MAX_LEAD_US / 1000;
+    if v <= most { Ok(v) } else { Err(format!("{text} ms is more than the longest lead, {most} ms")) }
 }
 
 /// `x` as the decimal it was typed as (0.05, not 0.05000000074505806).
@@ -209,7 +229,7 @@ mod tests {
     }
 
     #[test]
-    fn a_latency_is_applied_recorded_and_described() {
+    fn a_latency_and_a_lead_are_applied_recorded_and_described() {
         let late = VisionArgs { vision_latency_frames: 2, ..VisionArgs::DEFAULT };
         assert!(!late.is_default());
         assert_eq!(late.apply(MatchConfig::default()).map(|c| c.vision_latency_frames), Ok(2));
@@ -219,6 +239,14 @@ mod tests {
             late.describe(),
             "nothing missing from vision, frames reaching the teams 2 frames (33 ms) late, the teams' vision hold 100 ms"
         );
+        let led = VisionArgs { vision_lead_ms: 33, ..late };
+        assert_eq!(led.apply(MatchConfig::default()).map(|c| c.vision_lead_us), Ok(33_000));
+        assert_eq!(led.facts_json()["lead_ms"], json!(33));
+        assert!(led.describe().ends_with("late, the teams leading each frame by 33 ms, the teams' vision hold 100 ms"));
+        assert_eq!(lead_ms("200"), Ok(200));
+        for bad in ["201", "-1", "2.5"] {
+            assert!(lead_ms(bad).is_err(), "{bad}");
+        }
         assert_eq!(latency_frames("0"), Ok(0));
         assert_eq!(latency_frames("60"), Ok(60));
         for bad in ["61", "-1", "1.5", "some"] {

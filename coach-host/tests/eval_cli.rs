@@ -165,20 +165,33 @@ fn eval_update_card_fills_the_evaluation_and_keeps_the_other_fields() {
 }
 
 #[test]
-fn vision_dropout_and_latency_are_played_and_written_where_the_evaluation_goes() {
+fn vision_dropout_latency_and_lead_are_played_and_written_where_the_evaluation_goes() {
     let dir = dir("vision");
     let policy = model_with_card(&dir, &serde_json::json!({ "name": "m", "algorithm": "ddqn", "evaluation": null }));
     let out = dir.join("out");
     let base = ["eval", "--policy", &policy, "--opponents", "balanced", "--matches", "2", "--half-secs", "5"];
-    let vision = ["--vision-dropout", "0.1", "--vision-gap-frames", "4", "--vision-latency-frames", "2"];
+    let vision = [
+        "--vision-dropout",
+        "0.1",
+        "--vision-gap-frames",
+        "4",
+        "--vision-latency-frames",
+        "2",
+        "--vision-lead-ms",
+        "33",
+    ];
     let table = stdout(&coach(&[&base[..], &vision[..]].concat()));
     assert!(table.contains("missing from vision in 10.0 % of frames (gaps of 4 frames"), "{table}");
-    assert!(table.contains("reaching the teams 2 frames (33 ms) late"), "{table}");
+    assert!(
+        table.contains("reaching the teams 2 frames (33 ms) late, the teams leading each frame by 33 ms"),
+        "{table}"
+    );
     let written = [&base[..], &vision[..], &["--out", out.to_str().unwrap(), "--report", "--update-card"]].concat();
     stdout(&coach(&written));
     let after: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("m.json")).unwrap()).unwrap();
-    let expected =
-        serde_json::json!({ "dropout_fraction": 0.1, "mean_gap_frames": 4.0, "latency_frames": 2, "hold_ms": 100 });
+    let expected = serde_json::json!({
+        "dropout_fraction": 0.1, "mean_gap_frames": 4.0, "latency_frames": 2, "lead_ms": 33, "hold_ms": 100
+    });
     assert_eq!(after["evaluation"]["vision"], expected);
     let matches: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("eval.json")).unwrap()).unwrap();

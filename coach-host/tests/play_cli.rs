@@ -110,7 +110,7 @@ fn a_physics_file_sets_the_match_physics_and_a_bad_one_is_refused() {
 }
 
 #[test]
-fn vision_dropout_and_latency_change_the_match_and_what_cannot_be_played_is_refused() {
+fn vision_dropout_latency_and_lead_change_the_match_and_what_cannot_be_played_is_refused() {
     let digest = |extra: &[&str]| {
         let mut args = vec!["play", "--half-secs", "10", "--seed", "3", "--json", "--yellow", "balanced"];
         args.extend(extra);
@@ -129,11 +129,15 @@ fn vision_dropout_and_latency_change_the_match_and_what_cannot_be_played_is_refu
     assert_ne!(late, whole, "the teams play on frames two frames old");
     assert_eq!(digest(&["--vision-latency-frames", "2"]), late);
     assert_eq!(digest(&["--vision-latency-frames", "0"]), whole);
+    assert_ne!(digest(&["--vision-latency-frames", "2", "--vision-lead-ms", "33"]), late, "the teams lead the frames");
+    assert_eq!(digest(&["--vision-lead-ms", "0"]), whole);
     for (args, says) in [
         (&["--vision-dropout", "0.95"][..], "outside 0..=0.9"),
         (&["--vision-dropout", "0.1", "--vision-gap-frames", "0.5"][..], "at least 1 frame"),
         (&["--vision-hold-ms", "0", "--record", "never.rec"][..], "cannot be recorded"),
         (&["--vision-latency-frames", "61"][..], "longest latency, 60 frames"),
+        (&["--vision-lead-ms", "201"][..], "longest lead, 200 ms"),
+        (&["--vision-lead-ms", "33", "--record", "never.rec"][..], "cannot be recorded"),
     ] {
         let out = coach(&[&["play", "--half-secs", "1"][..], args].concat());
         assert!(!out.status.success(), "{args:?}");

@@ -1,11 +1,14 @@
 //! Vision latency in simulated matches: a frame reaches the teams the configured number of frames
 //! after the camera took it; a late match is as reproducible as one on time and plays
 //! differently; a recording of one replays identically, since it holds the frames as the teams
-//! received them.
+//! received them; and coach-core's lead puts the objects of a late frame nearer where they are
+//! by then.
 
 use std::path::{Path, PathBuf};
 
-use coach_core::field::Vec2;
+use coach_core::field::{Side, Vec2};
+use coach_core::vision_lead::lead;
+use coach_core::world::{RawFrame, TeamColor, World};
 use coach_host::recording::{self, CheckOutcome};
 use coach_host::sim::game::{self, Match, MatchConfig};
 use coach_host::sim::referee::RefereeConfig;
@@ -79,4 +82,43 @@ fn a_recorded_late_match_replays_identically() {
     };
     assert_eq!(summary.frames, recorded.result.frames);
     assert!(summary.decisions > 0);
+}
+
+#[test]
+fn the_lead_puts_a_late_frames_objects_nearer_where_they_are_by_then() {
+    let latency = 4;
+    let lead_us = 66_667;
+    let mut game = Match::new(config(latency), shipped_ddpg().build(), TeamSpec::BallCoach.build());
+    let mut seen: Vec<RawFrame> = Vec::new();
+    while !game.finished() {
+        game.step_observed(|view| seen.push(view.raw.clone()));
+    }
+    let world = |raw: &RawFrame| World::from_raw(raw, TeamColor::Yellow, Side::Left).ok();
+    let (mut late, mut led, mut compared) = (0.0f64, 0.0f64, 0usize);
+    // The frame seen at k + latency is the one taken at k: where things were when frame k arrived.
+    for (then, now) in seen.iter().zip(&seen[latency as usize..]) {
+        let (Some(then), Some(now)) = (world(then), world(now)) else { continue };
+        let ahead = lead(&then, lead_us);
+        // Objects moving at 0.3 m/s or more in the late frame: those a latency misplaces.
+        let objects = |w: &World, seen: &World| {
+            let robots = w.ours.iter().zip(&seen.ours).chain(w.theirs.iter().zip(&seen.theirs));
+            let moving = |pos: Vec2, vel: Vec2| (vel.norm() >= 0.3).then_some(pos);
+            let robots = robots.map(|(r, s)| r.zip(*s).and_then(|(r, s)| moving(r.pos, s.vel)));
+            std::iter::once(moving(w.ball.pos, seen.ball.vel)).chain(robots).collect::<Vec<_>>()
+        };
+        let now_all = |w: &World| {
+            let robots = w.ours.iter().chain(&w.theirs).map(|r| r.map(|r| r.pos));
+            std::iter::once(Some(w.ball.pos)).chain(robots).collect::<Vec<_>>()
+        };
+        for ((t, a), n) in objects(&then, &then).into_iter().zip(objects(&ahead, &then)).zip(now_all(&now)) {
+            let (Some(t), Some(a), Some(n)) = (t, a, n) else { continue };
+            late += f64::from((t - n).norm());
+            led += f64::from((a - n).norm());
+            compared += 1;
+        }
+    }
+    let (late, led) = (late / compared as f64, led / compared as f64);
+    println!("{compared} moving objects, 4 frames late: {late:.4} m as seen, {led:.4} m led");
+    assert!(compared > 300, "{compared} moving objects compared");
+    assert!(led < 0.5 * late, "mean distance to where objects are by then: {led:.4} m led, {late:.4} m as seen");
 }

@@ -61,6 +61,11 @@ pub struct CoachConfig {
     pub vision_timeout_us: u64,
     /// The formation in force before the first decision and after a reset.
     pub initial_formation: Formation,
+    /// How late frames reach the coach, microseconds: [`Coach::tick`] carries each world this far
+    /// forward ([`vision_lead::lead`](crate::vision_lead::lead)) before it observes and acts on it.
+    /// 0, the default, acts on the world as seen.
+    #[serde(default)]
+    pub vision_lead_us: u64,
 }
 
 impl Default for CoachConfig {
@@ -69,6 +74,7 @@ impl Default for CoachConfig {
             decision_interval: DECISION_INTERVAL as u32,
             vision_timeout_us: VISION_TIMEOUT_US,
             initial_formation: Formation::BALANCED,
+            vision_lead_us: 0,
         }
     }
 }
@@ -226,6 +232,8 @@ impl<P: Policy> Coach<P> {
         };
         self.last_valid_us = Some(now);
         self.vision_ok = true;
+        let led = crate::vision_lead::lead(world, self.config.vision_lead_us);
+        let world = &led;
         let mut out = self.undecided([WheelSpeeds::STOP; ROBOTS_PER_TEAM], None);
         if let Some(obs) = self.observe(world, info) {
             out.decided = true;
@@ -306,6 +314,11 @@ impl<P: Policy> Coach<P> {
     /// The configuration.
     pub fn config(&self) -> &CoachConfig {
         &self.config
+    }
+
+    /// Carries every world `lead_us` forward from the next tick on ([`CoachConfig::vision_lead_us`]).
+    pub fn set_vision_lead_us(&mut self, lead_us: u64) {
+        self.config.vision_lead_us = lead_us;
     }
 
     /// The frames held.

@@ -168,6 +168,27 @@ fn a_fixed_policy_drives_with_that_formations_skills() {
 }
 
 #[test]
+fn a_lead_observes_and_acts_on_the_world_carried_forward() {
+    let lead_us = 50_000;
+    let config = CoachConfig { vision_lead_us: lead_us, ..CoachConfig::default() };
+    let mut led = Coach::new(Hashing::default(), TeamSkills::default(), config);
+    let (mut ahead, mut as_seen) = (coach(Hashing::default()), coach(Hashing::default()));
+    let mut changed = 0;
+    for t in 0..200 {
+        let mut w = world_at(t);
+        for r in w.ours.iter_mut().chain(w.theirs.iter_mut()).flatten() {
+            (r.vel, r.omega) = (Vec2::new(0.4, -0.3), 2.0);
+        }
+        let (now, info) = (t as u64 * FRAME_US, info_at(t));
+        let out = led.tick(now, Ok(&w), &info);
+        assert_eq!(out, ahead.tick(now, Ok(&crate::vision_lead::lead(&w, lead_us)), &info));
+        assert_eq!(led.policy().last, ahead.policy().last, "the policy saw the world carried forward");
+        changed += usize::from(out.wheels != as_seen.tick(now, Ok(&w), &info).wheels);
+    }
+    assert!(changed > 100, "a 50 ms lead changes the commands: {changed} of 200 frames");
+}
+
+#[test]
 fn observe_and_act_see_what_tick_sees() {
     let (mut deployed, mut trained) = (coach(Hashing::default()), coach(Hashing::default()));
     for t in 0..300 {

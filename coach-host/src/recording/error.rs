@@ -51,6 +51,13 @@ pub enum RecordingError {
         /// The match's hold, microseconds.
         hold_us: u64,
     },
+    /// The teams carry the vision forward ([`coach_core::vision_lead`]); a recording does not
+    /// carry the lead, and its replay uses none, so it could not replay identically.
+    #[error("a match whose teams lead vision by {lead_us} µs cannot be recorded: its replay leads by none")]
+    UnreplayableLead {
+        /// The teams' lead, microseconds.
+        lead_us: u64,
+    },
 }
 
 impl From<std::io::Error> for RecordingError {

@@ -45,10 +45,13 @@ pub use crate::sim::game::frame_time_us;
 
 /// The header of a recording of the match `config` between `yellow` and `blue`; reads the
 /// model files of learned teams to fingerprint them. Refuses a match whose vision hold is not
-/// coach-core's, which a replay could not rebuild.
+/// coach-core's, or whose teams lead vision, which a replay could not rebuild.
 pub fn match_header(config: &MatchConfig, yellow: &TeamSpec, blue: &TeamSpec) -> Result<Header, RecordingError> {
     if config.vision_hold_us != coach_core::vision_hold::HOLD_US {
         return Err(RecordingError::UnreplayableHold { hold_us: config.vision_hold_us });
+    }
+    if config.vision_lead_us != 0 {
+        return Err(RecordingError::UnreplayableLead { lead_us: config.vision_lead_us });
     }
     let team = |color, spec: &TeamSpec| -> Result<TeamHeader, RecordingError> {
         let model = match spec {

@@ -88,6 +88,10 @@ pub struct RunArgs {
     /// Port of the viewer on 127.0.0.1, with --view (0: any free port) [default: 8091].
     #[arg(long)]
     pub port: Option<u16>,
+    /// Carry each frame's world this many ms forward before acting on it, to make up for the
+    /// vision's latency (at most 200; not with --record) [default: 0].
+    #[arg(long)]
+    pub vision_lead_ms: Option<u64>,
     /// No status line.
     #[arg(long)]
     pub quiet: bool,
@@ -129,6 +133,8 @@ pub struct FileConfig {
     pub view: Option<bool>,
     /// See [`RunArgs::port`].
     pub port: Option<u16>,
+    /// See [`RunArgs::vision_lead_ms`].
+    pub vision_lead_ms: Option<u64>,
 }
 
 impl FileConfig {
@@ -162,6 +168,9 @@ pub struct RunPlan {
     pub record: Option<PathBuf>,
     /// The viewer's port on 127.0.0.1 (0: any free port), if the match is watched.
     pub view: Option<u16>,
+    /// How far the coach carries each world forward, microseconds
+    /// ([`coach_core::vision_lead`]).
+    pub vision_lead_us: u64,
 }
 
 fn parse_team(text: &str) -> Result<TeamColor, UsageError> {
@@ -264,7 +273,15 @@ pub fn resolve(args: &RunArgs) -> Result<RunPlan, UsageError> {
         (false, None) => None,
         (false, Some(_)) => return Err(UsageError("--port is the viewer's: give --view too".into())),
     };
-    Ok(RunPlan { settings, policy, output, record, view })
+    let vision_lead_ms = args.vision_lead_ms.or(file.vision_lead_ms).unwrap_or(0);
+    let most = coach_core::vision_lead::MAX_LEAD_US / 1000;
+    if vision_lead_ms > most {
+        return Err(UsageError(format!("--vision-lead-ms {vision_lead_ms} is more than the longest lead, {most} ms")));
+    }
+    if vision_lead_ms > 0 && record.is_some() {
+        return Err(UsageError("--record cannot be given with --vision-lead-ms: the replay would lead by none".into()));
+    }
+    Ok(RunPlan { settings, policy, output, record, view, vision_lead_us: vision_lead_ms * 1000 })
 }
 
 #[cfg(test)]
@@ -333,6 +350,24 @@ mod tests {
         for a in bad {
             assert!(resolve(&a).is_err(), "{a:?}");
         }
+    }
+
+    #[test]
+    fn a_lead_comes_from_the_flag_or_the_file_and_is_refused_past_200_ms_or_with_a_recording() {
+        assert_eq!(resolve(&args()).unwrap().vision_lead_us, 0);
+        assert_eq!(resolve(&RunArgs { vision_lead_ms: Some(50), ..args() }).unwrap().vision_lead_us, 50_000);
+        let dir = std::env::temp_dir().join(format!("coach-run-lead-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("run.toml");
+        std::fs::write(&path, "vision-lead-ms = 33\n").unwrap();
+        assert_eq!(resolve(&RunArgs { config: Some(path.clone()), ..args() }).unwrap().vision_lead_us, 33_000);
+        let flagged = RunArgs { config: Some(path), vision_lead_ms: Some(0), ..args() };
+        assert_eq!(resolve(&flagged).unwrap().vision_lead_us, 0, "the flag wins");
+        let e = resolve(&RunArgs { vision_lead_ms: Some(201), ..args() }).unwrap_err();
+        assert!(e.0.contains("longest lead, 200 ms"), "{e}");
+        let e = resolve(&RunArgs { vision_lead_ms: Some(20), record: Some("run.rec".into()), ..args() }).unwrap_err();
+        assert!(e.0.contains("--record cannot be given with --vision-lead-ms"), "{e}");
+        let _ = std::fs::remove_dir_all(dir);
     }
 
     #[test]

@@ -95,7 +95,8 @@ pub fn command(args: &RunArgs) -> Result<()> {
     let plan = config::resolve(args)?;
     init_logging();
     let (output, sent) = open_logged_output(&plan.output, plan.settings.team, plan.record.is_some())?;
-    let coach = plan.policy.build();
+    let mut coach = plan.policy.build();
+    coach.set_vision_lead_us(plan.vision_lead_us);
     tracing::info!(team = ?plan.settings.team, side = ?plan.settings.first_half_side, policy = %plan.policy,
         vision = %plan.settings.vision, referee = ?plan.settings.referee, "coach run starting");
     let (team, first_half_side, half_secs) =
