@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use coach_core::field::{Side, Vec2};
 use coach_core::vision_lead::lead;
-use coach_core::world::{RawFrame, TeamColor, World};
+use coach_core::world::{RawFrame, Robot, TeamColor, World};
 use coach_host::recording::{self, CheckOutcome};
 use coach_host::sim::game::{self, Match, MatchConfig};
 use coach_host::sim::referee::RefereeConfig;
@@ -84,6 +84,20 @@ fn a_recorded_late_match_replays_identically() {
     assert!(summary.decisions > 0);
 }
 
+/// An object of a world, by index: the ball (0), then our robots and theirs.
+fn objects(w: &World) -> [Option<(Vec2, Vec2, Option<Robot>)>; 7] {
+    let mut all = [Some((w.ball.pos, w.ball.vel, None)); 7];
+    for (slot, robot) in all.iter_mut().skip(1).zip(w.ours.iter().chain(&w.theirs)) {
+        *slot = robot.map(|r| (r.pos, r.vel, Some(r)));
+    }
+    all
+}
+
+fn angle_between(a: f32, b: f32) -> f64 {
+    let turn = (a - b).rem_euclid(std::f32::consts::TAU);
+    f64::from(turn.min(std::f32::consts::TAU - turn))
+}
+
 #[test]
 fn the_lead_puts_a_late_frames_objects_nearer_where_they_are_by_then() {
     let latency = 4;
@@ -94,31 +108,33 @@ fn the_lead_puts_a_late_frames_objects_nearer_where_they_are_by_then() {
         game.step_observed(|view| seen.push(view.raw.clone()));
     }
     let world = |raw: &RawFrame| World::from_raw(raw, TeamColor::Yellow, Side::Left).ok();
-    let (mut late, mut led, mut compared) = (0.0f64, 0.0f64, 0usize);
-    // The frame seen at k + latency is the one taken at k: where things were when frame k arrived.
+    let (mut moved, mut turned) = ([0.0f64; 2], [0.0f64; 2]);
+    let (mut moving, mut turning) = (0usize, 0usize);
+    // The frame seen `latency` frames on is the one taken when this one was seen.
     for (then, now) in seen.iter().zip(&seen[latency as usize..]) {
         let (Some(then), Some(now)) = (world(then), world(now)) else { continue };
         let ahead = lead(&then, lead_us);
-        // Objects moving at 0.3 m/s or more in the late frame: those a latency misplaces.
-        let objects = |w: &World, seen: &World| {
-            let robots = w.ours.iter().zip(&seen.ours).chain(w.theirs.iter().zip(&seen.theirs));
-            let moving = |pos: Vec2, vel: Vec2| (vel.norm() >= 0.3).then_some(pos);
-            let robots = robots.map(|(r, s)| r.zip(*s).and_then(|(r, s)| moving(r.pos, s.vel)));
-            std::iter::once(moving(w.ball.pos, seen.ball.vel)).chain(robots).collect::<Vec<_>>()
-        };
-        let now_all = |w: &World| {
-            let robots = w.ours.iter().chain(&w.theirs).map(|r| r.map(|r| r.pos));
-            std::iter::once(Some(w.ball.pos)).chain(robots).collect::<Vec<_>>()
-        };
-        for ((t, a), n) in objects(&then, &then).into_iter().zip(objects(&ahead, &then)).zip(now_all(&now)) {
-            let (Some(t), Some(a), Some(n)) = (t, a, n) else { continue };
-            late += f64::from((t - n).norm());
-            led += f64::from((a - n).norm());
-            compared += 1;
+        for ((t, a), n) in objects(&then).into_iter().zip(objects(&ahead)).zip(objects(&now)) {
+            let (Some((seen_at, vel, robot)), Some((led_at, _, led)), Some((at, _, now))) = (t, a, n) else { continue };
+            if vel.norm() >= 0.3 {
+                moved[0] += f64::from((seen_at - at).norm());
+                moved[1] += f64::from((led_at - at).norm());
+                moving += 1;
+            }
+            if let (Some(robot), Some(led), Some(now)) = (robot, led, now)
+                && robot.omega.abs() >= 2.0
+            {
+                turned[0] += angle_between(robot.angle(), now.angle());
+                turned[1] += angle_between(led.angle(), now.angle());
+                turning += 1;
+            }
         }
     }
-    let (late, led) = (late / compared as f64, led / compared as f64);
-    println!("{compared} moving objects, 4 frames late: {late:.4} m as seen, {led:.4} m led");
-    assert!(compared > 300, "{compared} moving objects compared");
+    let [late, led] = moved.map(|d| d / moving as f64);
+    let [late_turn, led_turn] = turned.map(|d| d / turning as f64);
+    println!("{moving} objects moving at 0.3 m/s or more, 4 frames late: {late:.4} m off as seen, {led:.4} m led");
+    println!("{turning} robots turning at 2 rad/s or more: {late_turn:.3} rad off as seen, {led_turn:.3} rad led");
+    assert!(moving > 300 && turning > 3000, "{moving} moving objects, {turning} turning robots");
     assert!(led < 0.5 * late, "mean distance to where objects are by then: {led:.4} m led, {late:.4} m as seen");
+    assert!(led_turn < 0.6 * late_turn, "mean heading error: {led_turn:.3} rad led, {late_turn:.3} rad as seen");
 }
