@@ -102,7 +102,7 @@ impl VisionArgs {
         Ok(MatchConfig {
             vision_dropout: self.gaps.dropout()?,
             vision_latency_frames: self.vision_latency_frames,
-            vision_lead_us: self.vision_lead_ms.saturating_mul(1000),
+            vision_lead_us: [self.vision_lead_ms.saturating_mul(1000); 2],
             vision_hold_us: self.hold_us(),
             ..config
         })
@@ -240,7 +240,7 @@ mod tests {
             "nothing missing from vision, frames reaching the teams 2 frames (33 ms) late, the teams' vision hold 100 ms"
         );
         let led = VisionArgs { vision_lead_ms: 33, ..late };
-        assert_eq!(led.apply(MatchConfig::default()).map(|c| c.vision_lead_us), Ok(33_000));
+        assert_eq!(led.apply(MatchConfig::default()).map(|c| c.vision_lead_us), Ok([33_000; 2]));
         assert_eq!(led.facts_json()["lead_ms"], json!(33));
         assert!(led.describe().ends_with("late, the teams leading each frame by 33 ms, the teams' vision hold 100 ms"));
         assert_eq!(lead_ms("200"), Ok(200));

@@ -2,7 +2,7 @@
 //! after the camera took it; a late match is as reproducible as one on time and plays
 //! differently; a recording of one replays identically, since it holds the frames as the teams
 //! received them; and coach-core's lead puts the objects of a late frame nearer where they are
-//! by then.
+//! by then, so a team that leads its late frames outscores its twin that acts on them as seen.
 
 use std::path::{Path, PathBuf};
 
@@ -137,4 +137,24 @@ fn the_lead_puts_a_late_frames_objects_nearer_where_they_are_by_then() {
     assert!(moving > 300 && turning > 3000, "{moving} moving objects, {turning} turning robots");
     assert!(led < 0.5 * late, "mean distance to where objects are by then: {led:.4} m led, {late:.4} m as seen");
     assert!(led_turn < 0.6 * late_turn, "mean heading error: {led_turn:.3} rad led, {late_turn:.3} rad as seen");
+}
+
+#[test]
+fn a_team_leading_its_late_frames_outscores_its_twin_acting_on_them_as_seen() {
+    let (mut leading, mut as_seen) = (0u32, 0u32);
+    for i in 0..20u64 {
+        let lead_yellow = i % 2 == 0;
+        let config = MatchConfig {
+            vision_latency_frames: 4,
+            vision_lead_us: if lead_yellow { [66_667, 0] } else { [0, 66_667] },
+            ..MatchConfig::timed(5_000_000 + i, 300.0)
+        };
+        let r = game::play(config, TeamSpec::BallCoach.build(), TeamSpec::BallCoach.build());
+        let (yellow, blue) = (u32::from(r.goals_yellow), u32::from(r.goals_blue));
+        let (ours, theirs) = if lead_yellow { (yellow, blue) } else { (blue, yellow) };
+        leading += ours;
+        as_seen += theirs;
+    }
+    println!("20 matches, 4 frames late: {leading} goals leading, {as_seen} as seen");
+    assert!(leading > 2 * as_seen, "{leading} goals by the team leading its frames, {as_seen} by its twin");
 }

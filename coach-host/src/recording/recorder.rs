@@ -50,8 +50,8 @@ pub fn match_header(config: &MatchConfig, yellow: &TeamSpec, blue: &TeamSpec) ->
     if config.vision_hold_us != coach_core::vision_hold::HOLD_US {
         return Err(RecordingError::UnreplayableHold { hold_us: config.vision_hold_us });
     }
-    if config.vision_lead_us != 0 {
-        return Err(RecordingError::UnreplayableLead { lead_us: config.vision_lead_us });
+    if let Some(lead_us) = config.vision_lead_us.into_iter().find(|lead| *lead != 0) {
+        return Err(RecordingError::UnreplayableLead { lead_us });
     }
     let team = |color, spec: &TeamSpec| -> Result<TeamHeader, RecordingError> {
         let model = match spec {

@@ -52,9 +52,10 @@ pub struct MatchConfig {
     /// How long the teams' vision hold stands in for a missing object, microseconds (coach-core's
     /// [`HOLD_US`], as `coach run`; 0 for none).
     pub vision_hold_us: u64,
-    /// How far both teams carry each world forward before they act on it, microseconds
-    /// ([`coach_core::vision_lead`]; 0, the default: as seen), to make up for the latency.
-    pub vision_lead_us: u64,
+    /// How far each team (yellow, blue) carries each world forward before it acts on it,
+    /// microseconds ([`coach_core::vision_lead`]; 0, the default: as seen), to make up for the
+    /// latency.
+    pub vision_lead_us: [u64; 2],
     /// Frames between the camera taking a frame and the teams receiving it (0, the default: the
     /// frame it is taken; at most [`MAX_LATENCY_FRAMES`](super::latency::MAX_LATENCY_FRAMES)).
     pub vision_latency_frames: u32,
@@ -70,7 +71,7 @@ impl Default for MatchConfig {
             vision_heading_sd: 0.01,
             vision_dropout: Dropout::OFF,
             vision_hold_us: HOLD_US,
-            vision_lead_us: 0,
+            vision_lead_us: [0; 2],
             vision_latency_frames: 0,
         }
     }
@@ -238,8 +239,8 @@ impl Match {
             rng: Pcg64Mcg::seed_from_u64(config.seed),
             realism: RealismTracker::default(),
         };
-        for team in m.teams.iter_mut() {
-            team.set_vision_lead_us(config.vision_lead_us);
+        for (team, lead_us) in m.teams.iter_mut().zip(config.vision_lead_us) {
+            team.set_vision_lead_us(lead_us);
             team.reset();
         }
         m.apply(Restart { kicker: Some(TeamColor::Yellow), situation: Situation::KickOff }, true);
