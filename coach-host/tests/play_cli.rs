@@ -137,7 +137,6 @@ fn vision_dropout_latency_and_lead_change_the_match_and_what_cannot_be_played_is
         (&["--vision-hold-ms", "0", "--record", "never.rec"][..], "cannot be recorded"),
         (&["--vision-latency-frames", "61"][..], "longest latency, 60 frames"),
         (&["--vision-lead-ms", "201"][..], "longest lead, 200 ms"),
-        (&["--vision-lead-ms", "33", "--record", "never.rec"][..], "cannot be recorded"),
     ] {
         let out = coach(&[&["play", "--half-secs", "1"][..], args].concat());
         assert!(!out.status.success(), "{args:?}");

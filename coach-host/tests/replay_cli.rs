@@ -90,11 +90,11 @@ fn bad_recordings_and_missing_models_exit_2() {
     assert!(text(&out).contains("cannot rebuild the Yellow team"), "{}", text(&out));
 
     let mut bytes = std::fs::read(&path).unwrap();
-    bytes[8] = 2;
+    bytes[8] = 3;
     std::fs::write(&path, bytes).unwrap();
     let out = check(&path);
     assert_eq!(out.status.code(), Some(2), "{}", text(&out));
-    assert!(text(&out).contains("format version 2"), "{}", text(&out));
+    assert!(text(&out).contains("format version 3, but this coach reads only versions 1 to 2"), "{}", text(&out));
 }
 
 #[test]

@@ -62,23 +62,29 @@ fn wait(child: &mut Child, limit: Duration) -> std::process::ExitStatus {
 /// A match of two `coach run` processes (offensive yellow, heavily-offensive blue) against
 /// `coach sim-server` with halves of `half_secs` and `server_args`, over ports from `base`: the
 /// server's JSON result and each team's log.
-fn match_against_the_sim_server(base: u16, half_secs: &str, server_args: &[&str]) -> (serde_json::Value, [String; 2]) {
+fn match_against_the_sim_server(
+    base: u16,
+    half_secs: &str,
+    server_args: &[&str],
+    yellow_args: &[&str],
+) -> (serde_json::Value, [String; 2]) {
     let vision = format!("firasim://224.0.0.1:{base}");
     let commands = format!("firasim://127.0.0.1:{}", base + 1);
     let referee = format!("vssref://224.5.23.2:{}", base + 2);
     let placements = format!("vssref://224.5.23.2:{}", base + 3);
-    let team = |color: &str, policy: &str| {
+    let team = |color: &str, policy: &str, extra: &[&str]| {
         Command::new(COACH)
             .args(["run", "--vision", &vision, "--commands", &commands, "--referee", &referee])
             .args(["--placements", &placements, "--team", color, "--policy", policy, "--duration", "120", "--quiet"])
+            .args(extra)
             .env("RUST_LOG", "warn")
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
             .spawn()
             .unwrap()
     };
-    let mut yellow = team("yellow", "offensive");
-    let mut blue = team("blue", "heavily-offensive");
+    let mut yellow = team("yellow", "offensive", yellow_args);
+    let mut blue = team("blue", "heavily-offensive", &[]);
     std::thread::sleep(Duration::from_millis(300));
     let server = Command::new(COACH)
         .args(["sim-server", "--vision", &vision, "--commands", &commands, "--referee", &referee])
@@ -106,7 +112,7 @@ fn match_against_the_sim_server(base: u16, half_secs: &str, server_args: &[&str]
 #[test]
 fn two_coach_runs_play_a_match_against_the_sim_server() {
     let base = 32_000 + (std::process::id() % 500) as u16 * 10;
-    let (result, _) = match_against_the_sim_server(base, "60", &[]);
+    let (result, _) = match_against_the_sim_server(base, "60", &[], &[]);
     assert_eq!(result["finished"], true, "{result}");
     let calls = ["goals_yellow", "goals_blue", "penalties_yellow", "penalties_blue", "free_balls"]
         .map(|k| result[k].as_u64().unwrap())
@@ -130,7 +136,7 @@ fn held_frames(log: &str) -> u64 {
 fn coach_run_stands_in_for_what_a_lossy_sim_server_leaves_out() {
     let base = 37_000 + (std::process::id() % 500) as u16 * 10;
     let lossy = ["--vision-dropout", "0.05", "--vision-gap-frames", "3", "--vision-seed", "7"];
-    let (result, logs) = match_against_the_sim_server(base, "20", &lossy);
+    let (result, logs) = match_against_the_sim_server(base, "20", &lossy, &[]);
     assert_eq!(result["finished"], true, "{result}");
     let gaps = result["frames_with_gaps"].as_u64().unwrap();
     let frames = result["frames"].as_u64().unwrap();
@@ -143,9 +149,12 @@ fn coach_run_stands_in_for_what_a_lossy_sim_server_leaves_out() {
 }
 
 #[test]
-fn two_coach_runs_play_a_late_sim_server_to_full_time() {
+fn two_coach_runs_play_a_late_sim_server_to_full_time_and_a_leading_ones_recording_checks() {
     let base = 43_000 + (std::process::id() % 500) as u16 * 10;
-    let (result, logs) = match_against_the_sim_server(base, "20", &["--vision-latency-frames", "3"]);
+    let record = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("late-led-{base}.rec"));
+    let record_arg = record.to_str().unwrap();
+    let led = ["--vision-lead-ms", "50", "--record", record_arg];
+    let (result, logs) = match_against_the_sim_server(base, "20", &["--vision-latency-frames", "3"], &led);
     assert_eq!(result["finished"], true, "{result}");
     assert!(result["placements"].as_u64().unwrap() >= 2, "both teams answered the kick-off: {result}");
     assert!(result["command_packets"].as_u64().unwrap() > 300, "the teams kept playing: {result}");
@@ -153,4 +162,10 @@ fn two_coach_runs_play_a_late_sim_server_to_full_time() {
     for log in &logs {
         assert_eq!(held_frames(log), 0, "a late stream lacks nothing: {log}");
     }
+    let check = coach(&["replay", record_arg, "--check"]);
+    let said = String::from_utf8_lossy(&check.stdout);
+    assert!(check.status.success(), "yellow led its frames by 50 ms, and its replay does too: {said}");
+    let described = String::from_utf8_lossy(&coach(&["replay", record_arg]).stdout).into_owned();
+    assert!(described.contains("Yellow offensive (leading vision by 50.0 ms)"), "{described}");
+    let _ = std::fs::remove_file(&record);
 }

@@ -67,7 +67,8 @@ impl Session {
         let spec = ddpg();
         let output = FiraSimOutput::new(commands.local_addr().unwrap(), TeamColor::Yellow).unwrap();
         let mut runner = Runner::bind(settings, spec.build(), Box::new(output)).unwrap();
-        runner.set_recorder(Box::new(RunRecorder::create(path, TeamColor::Yellow, &spec).expect("recording created")));
+        runner
+            .set_recorder(Box::new(RunRecorder::create(path, TeamColor::Yellow, &spec, 0).expect("recording created")));
         let (vision, referee) = (runner.vision_addr().unwrap(), runner.referee_addr().unwrap());
         let stop = Arc::new(AtomicBool::new(false));
         let flag = Arc::clone(&stop);

@@ -1,7 +1,7 @@
 //! Vision latency in simulated matches: a frame reaches the teams the configured number of frames
 //! after the camera took it; a late match is as reproducible as one on time and plays
 //! differently; a recording of one replays identically, since it holds the frames as the teams
-//! received them; and coach-core's lead puts the objects of a late frame nearer where they are
+//! received them and each team's lead; and coach-core's lead puts the objects of a late frame nearer where they are
 //! by then, so a team that leads its late frames outscores its twin that acts on them as seen.
 
 use std::path::{Path, PathBuf};
@@ -72,11 +72,15 @@ fn a_late_match_is_reproducible_and_plays_differently() {
 }
 
 #[test]
-fn a_recorded_late_match_replays_identically() {
+fn a_recorded_late_match_with_a_leading_team_replays_identically() {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("vision_latency");
     std::fs::create_dir_all(&dir).expect("scratch directory");
     let path: PathBuf = dir.join("late.rec");
-    let recorded = recording::play_recorded(&path, config(3), &shipped_ddpg(), &TeamSpec::BallCoach).expect("recorded");
+    let late_and_led = MatchConfig { vision_lead_us: [50_000, 0], ..config(3) };
+    let recorded =
+        recording::play_recorded(&path, late_and_led, &shipped_ddpg(), &TeamSpec::BallCoach).expect("recorded");
+    let header = recording::Recording::open(&path).expect("a recording").header().clone();
+    assert_eq!(header.teams.iter().map(|t| t.vision_lead_us).collect::<Vec<_>>(), [50_000, 0]);
     let CheckOutcome::Identical(summary) = recording::check_file(&path).expect("checked") else {
         panic!("the replay of a late match differs");
     };

@@ -293,7 +293,9 @@ fn rebuild(recording: &Recording<impl Read>) -> Result<Vec<Replayer>, CheckError
                 return Err(CheckError::ModelChanged { color, spec: team.spec.clone(), recorded, now });
             }
         }
-        replayers.push(Replayer { color, team: spec.build(), hold: VisionHold::default(), seq: 0, held: None });
+        let mut rebuilt = spec.build();
+        rebuilt.set_vision_lead_us(team.vision_lead_us);
+        replayers.push(Replayer { color, team: rebuilt, hold: VisionHold::default(), seq: 0, held: None });
     }
     Ok(replayers)
 }

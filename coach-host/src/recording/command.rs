@@ -47,7 +47,11 @@ fn describe_damage(damage: Damage) -> String {
 }
 
 fn describe_header(h: &Header) -> String {
-    let teams: Vec<String> = h.teams.iter().map(|t| format!("{:?} {}", t.color, t.spec)).collect();
+    let team = |t: &crate::recording::TeamHeader| match t.vision_lead_us {
+        0 => format!("{:?} {}", t.color, t.spec),
+        lead => format!("{:?} {} (leading vision by {:.1} ms)", t.color, t.spec, lead as f64 / 1000.0),
+    };
+    let teams: Vec<String> = h.teams.iter().map(team).collect();
     let seed = h.sim.as_ref().map(|s| format!(", seed {}", s.seed)).unwrap_or_default();
     format!("{} ({:?} clock{seed}): {}", h.source, h.clock, teams.join(" v "))
 }

@@ -16,11 +16,13 @@ pub enum RecordingError {
     #[error("not a coach recording (the file does not start with \"COACHREC\")")]
     NotARecording,
     /// The file is a recording of another format version.
-    #[error("recording format version {found}, but this coach reads only version {supported}")]
+    #[error("recording format version {found}, but this coach reads only versions {oldest} to {supported}")]
     UnsupportedVersion {
         /// The version in the file.
         found: u16,
-        /// The version this build reads.
+        /// The oldest version this build reads.
+        oldest: u16,
+        /// The newest version this build reads (the one it writes).
         supported: u16,
     },
     /// The file ends before its header record is complete.
@@ -50,13 +52,6 @@ pub enum RecordingError {
     UnreplayableHold {
         /// The match's hold, microseconds.
         hold_us: u64,
-    },
-    /// The teams carry the vision forward ([`coach_core::vision_lead`]); a recording does not
-    /// carry the lead, and its replay uses none, so it could not replay identically.
-    #[error("a match whose teams lead vision by {lead_us} µs cannot be recorded: its replay leads by none")]
-    UnreplayableLead {
-        /// The teams' lead, microseconds.
-        lead_us: u64,
     },
 }
 

@@ -32,8 +32,11 @@ use super::RecordingError;
 
 /// The first bytes of every recording.
 pub const MAGIC: [u8; 8] = *b"COACHREC";
-/// Version of this format; a reader refuses any other.
-pub const FORMAT_VERSION: u16 = 1;
+/// Version of this format, which writers write. Readers read it and format 1 (written before
+/// [`TeamHeader::vision_lead_us`]; read as a lead of 0), and refuse any other.
+pub const FORMAT_VERSION: u16 = 2;
+/// The oldest format readers read.
+pub const OLDEST_FORMAT_VERSION: u16 = 1;
 /// Bytes before the header record: magic and format version.
 pub const PREAMBLE_LEN: usize = MAGIC.len() + 2;
 /// Bytes framing each record: payload length and CRC-32.
@@ -101,6 +104,69 @@ pub struct TeamHeader {
     pub coached: bool,
     /// For a learned policy, the fingerprint of its model file when it was recorded.
     pub model: Option<ModelFingerprint>,
+    /// How far its coach carried each world forward, microseconds
+    /// ([`coach_core::coach::CoachConfig::vision_lead_us`]; format 2 on).
+    pub vision_lead_us: u64,
+}
+
+/// A [`TeamHeader`] of format 1, which had no lead.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub(crate) struct TeamHeaderV1 {
+    color: TeamColor,
+    spec: String,
+    coached: bool,
+    model: Option<ModelFingerprint>,
+}
+
+/// A [`Header`] of format 1.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub(crate) struct HeaderV1 {
+    obs_version: u32,
+    wire_version: u8,
+    source: String,
+    clock: Clock,
+    sim: Option<SimSetup>,
+    teams: Vec<TeamHeaderV1>,
+}
+
+impl From<HeaderV1> for Header {
+    fn from(h: HeaderV1) -> Header {
+        let teams = h.teams.into_iter().map(|t| TeamHeader {
+            color: t.color,
+            spec: t.spec,
+            coached: t.coached,
+            model: t.model,
+            vision_lead_us: 0,
+        });
+        Header {
+            obs_version: h.obs_version,
+            wire_version: h.wire_version,
+            source: h.source,
+            clock: h.clock,
+            sim: h.sim,
+            teams: teams.collect(),
+        }
+    }
+}
+
+#[cfg(test)]
+impl From<&Header> for HeaderV1 {
+    fn from(h: &Header) -> HeaderV1 {
+        let teams = h.teams.iter().map(|t| TeamHeaderV1 {
+            color: t.color,
+            spec: t.spec.clone(),
+            coached: t.coached,
+            model: t.model,
+        });
+        HeaderV1 {
+            obs_version: h.obs_version,
+            wire_version: h.wire_version,
+            source: h.source.clone(),
+            clock: h.clock,
+            sim: h.sim.clone(),
+            teams: teams.collect(),
+        }
+    }
 }
 
 /// The first record: what produced the recording.

@@ -18,7 +18,10 @@ use std::path::Path;
 use serde::de::DeserializeOwned;
 
 use super::RecordingError;
-use super::format::{FORMAT_VERSION, FrameRecord, Header, MAGIC, MAX_RECORD_LEN, RECORD_CRC, RECORD_PREFIX_LEN};
+use super::format::{
+    FORMAT_VERSION, FrameRecord, Header, HeaderV1, MAGIC, MAX_RECORD_LEN, OLDEST_FORMAT_VERSION, RECORD_CRC,
+    RECORD_PREFIX_LEN,
+};
 
 /// Bytes a reader skips looking for a whole record after a damaged one before it gives up.
 pub const MAX_RESYNC_BYTES: u64 = 4 * MAX_RECORD_LEN as u64;
@@ -173,8 +176,12 @@ impl<R: Read> Recording<R> {
             return Err(RecordingError::TruncatedHeader { len: n as u64 });
         };
         let found = u16::from_le_bytes([v0, v1]);
-        if found != FORMAT_VERSION {
-            return Err(RecordingError::UnsupportedVersion { found, supported: FORMAT_VERSION });
+        if !(OLDEST_FORMAT_VERSION..=FORMAT_VERSION).contains(&found) {
+            return Err(RecordingError::UnsupportedVersion {
+                found,
+                oldest: OLDEST_FORMAT_VERSION,
+                supported: FORMAT_VERSION,
+            });
         }
         input.consume(preamble_len);
         let mut rec = Recording {
@@ -198,7 +205,9 @@ impl<R: Read> Recording<R> {
             Framed::Bad(TailReason::BadLength) => return Err(RecordingError::CorruptHeader("impossible length")),
             Framed::Bad(_) => return Err(RecordingError::CorruptHeader("checksum mismatch")),
         }
-        rec.header = decode_exact(&rec.buf).ok_or(RecordingError::CorruptHeader("undecodable header"))?;
+        let header =
+            if found == 1 { decode_exact::<HeaderV1>(&rec.buf).map(Header::from) } else { decode_exact(&rec.buf) };
+        rec.header = header.ok_or(RecordingError::CorruptHeader("undecodable header"))?;
         Ok(rec)
     }
 

@@ -45,20 +45,19 @@ pub use crate::sim::game::frame_time_us;
 
 /// The header of a recording of the match `config` between `yellow` and `blue`; reads the
 /// model files of learned teams to fingerprint them. Refuses a match whose vision hold is not
-/// coach-core's, or whose teams lead vision, which a replay could not rebuild.
+/// coach-core's, which a replay could not rebuild.
 pub fn match_header(config: &MatchConfig, yellow: &TeamSpec, blue: &TeamSpec) -> Result<Header, RecordingError> {
     if config.vision_hold_us != coach_core::vision_hold::HOLD_US {
         return Err(RecordingError::UnreplayableHold { hold_us: config.vision_hold_us });
-    }
-    if let Some(lead_us) = config.vision_lead_us.into_iter().find(|lead| *lead != 0) {
-        return Err(RecordingError::UnreplayableLead { lead_us });
     }
     let team = |color, spec: &TeamSpec| -> Result<TeamHeader, RecordingError> {
         let model = match spec {
             TeamSpec::Learned(l) => Some(ModelFingerprint::of(&fs::read(&l.path)?)),
             _ => None,
         };
-        Ok(TeamHeader { color, spec: spec.to_string(), coached: true, model })
+        let [yellow_lead, blue_lead] = config.vision_lead_us;
+        let vision_lead_us = if color == TeamColor::Blue { blue_lead } else { yellow_lead };
+        Ok(TeamHeader { color, spec: spec.to_string(), coached: true, model, vision_lead_us })
     };
     let sim = SimSetup {
         seed: config.seed,

@@ -89,7 +89,7 @@ pub struct RunArgs {
     #[arg(long)]
     pub port: Option<u16>,
     /// Carry each frame's world this many ms forward before acting on it, to make up for the
-    /// vision's latency (at most 200; not with --record) [default: 0].
+    /// vision's latency (at most 200) [default: 0].
     #[arg(long)]
     pub vision_lead_ms: Option<u64>,
     /// No status line.
@@ -278,9 +278,6 @@ pub fn resolve(args: &RunArgs) -> Result<RunPlan, UsageError> {
     if vision_lead_ms > most {
         return Err(UsageError(format!("--vision-lead-ms {vision_lead_ms} is more than the longest lead, {most} ms")));
     }
-    if vision_lead_ms > 0 && record.is_some() {
-        return Err(UsageError("--record cannot be given with --vision-lead-ms: the replay would lead by none".into()));
-    }
     Ok(RunPlan { settings, policy, output, record, view, vision_lead_us: vision_lead_ms * 1000 })
 }
 
@@ -353,7 +350,7 @@ mod tests {
     }
 
     #[test]
-    fn a_lead_comes_from_the_flag_or_the_file_and_is_refused_past_200_ms_or_with_a_recording() {
+    fn a_lead_comes_from_the_flag_or_the_file_and_is_refused_past_200_ms() {
         assert_eq!(resolve(&args()).unwrap().vision_lead_us, 0);
         assert_eq!(resolve(&RunArgs { vision_lead_ms: Some(50), ..args() }).unwrap().vision_lead_us, 50_000);
         let dir = std::env::temp_dir().join(format!("coach-run-lead-{}", std::process::id()));
@@ -365,8 +362,6 @@ mod tests {
         assert_eq!(resolve(&flagged).unwrap().vision_lead_us, 0, "the flag wins");
         let e = resolve(&RunArgs { vision_lead_ms: Some(201), ..args() }).unwrap_err();
         assert!(e.0.contains("longest lead, 200 ms"), "{e}");
-        let e = resolve(&RunArgs { vision_lead_ms: Some(20), record: Some("run.rec".into()), ..args() }).unwrap_err();
-        assert!(e.0.contains("--record cannot be given with --vision-lead-ms"), "{e}");
         let _ = std::fs::remove_dir_all(dir);
     }
 

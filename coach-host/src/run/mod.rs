@@ -104,7 +104,7 @@ pub fn command(args: &RunArgs) -> Result<()> {
     let mut runner = Runner::bind(plan.settings, coach, output)?;
     let recording = match &plan.record {
         Some(path) => {
-            let mut recorder = record::RunRecorder::create(path, team, &plan.policy)
+            let mut recorder = record::RunRecorder::create(path, team, &plan.policy, plan.vision_lead_us)
                 .map_err(|e| anyhow::Error::new(UsageError(format!("cannot record to {}: {e}", path.display()))))?;
             if let Some(sent) = sent {
                 recorder.set_sent_log(sent);

@@ -88,14 +88,14 @@ fn call_event(applied: &CallApplied<'_>) -> RunEvent {
     }
 }
 
-/// The header of a `coach run` recording of team `color` played by `spec`; reads a learned
-/// team's model file to fingerprint it.
-pub fn run_header(color: TeamColor, spec: &TeamSpec) -> Result<Header, RecordingError> {
+/// The header of a `coach run` recording of team `color` played by `spec`, leading vision by
+/// `vision_lead_us`; reads a learned team's model file to fingerprint it.
+pub fn run_header(color: TeamColor, spec: &TeamSpec, vision_lead_us: u64) -> Result<Header, RecordingError> {
     let model = match spec {
         TeamSpec::Learned(l) => Some(ModelFingerprint::of(&std::fs::read(&l.path)?)),
         _ => None,
     };
-    let team = TeamHeader { color, spec: spec.to_string(), coached: true, model };
+    let team = TeamHeader { color, spec: spec.to_string(), coached: true, model, vision_lead_us };
     Ok(Header::new(RUN_SOURCE, Clock::Wall, None, vec![team]))
 }
 
@@ -123,9 +123,16 @@ pub struct RunRecorder<W: Write + Send> {
 }
 
 impl RunRecorder<File> {
-    /// Creates (or truncates) the recording at `path` for team `color` played by `spec`.
-    pub fn create(path: &Path, color: TeamColor, spec: &TeamSpec) -> Result<RunRecorder<File>, RecordingError> {
-        Ok(RunRecorder::new(RecordingWriter::create(path, &run_header(color, spec)?)?, color))
+    /// Creates (or truncates) the recording at `path` for team `color` played by `spec`, leading
+    /// vision by `vision_lead_us`.
+    pub fn create(
+        path: &Path,
+        color: TeamColor,
+        spec: &TeamSpec,
+        vision_lead_us: u64,
+    ) -> Result<RunRecorder<File>, RecordingError> {
+        let header = run_header(color, spec, vision_lead_us)?;
+        Ok(RunRecorder::new(RecordingWriter::create(path, &header)?, color))
     }
 }
 

@@ -10,7 +10,13 @@ use coach_core::robot::WheelSpeeds;
 use coach_core::world::{RawBall, RawFrame, RawRobot, TeamColor};
 
 fn header() -> Header {
-    let team = TeamHeader { color: TeamColor::Yellow, spec: "ball-coach".into(), coached: true, model: None };
+    let team = TeamHeader {
+        color: TeamColor::Yellow,
+        spec: "ball-coach".into(),
+        coached: true,
+        model: None,
+        vision_lead_us: 0,
+    };
     Header::new("test", Clock::Simulated, None, vec![team])
 }
 
@@ -50,7 +56,7 @@ fn recording(frames: u64) -> (Vec<u8>, Vec<usize>) {
 fn the_preamble_and_a_header_have_fixed_bytes() {
     let w = RecordingWriter::new(Vec::new(), &Header::new("t", Clock::Wall, None, Vec::new())).unwrap();
     let expected: &[u8] = &[
-        b'C', b'O', b'A', b'C', b'H', b'R', b'E', b'C', 1, 0, // magic, format version 1
+        b'C', b'O', b'A', b'C', b'H', b'R', b'E', b'C', 2, 0, // magic, format version 2
         7, 0, 0, 0, 190, 105, 80, 25, // payload length, CRC-32
         2, 1, 1, b't', 1, 0, 0, // obs version, wire version, "t", Wall, no sim, no teams
     ];
@@ -129,9 +135,32 @@ fn not_a_recording_and_another_version_are_refused() {
     let (mut bytes, _) = recording(1);
     bytes[8] = 9;
     let e = Recording::from_reader(&bytes[..]).unwrap_err();
-    assert!(matches!(e, RecordingError::UnsupportedVersion { found: 9, supported: 1 }), "{e}");
-    assert!(e.to_string().contains("version 9"), "{e}");
+    assert!(matches!(e, RecordingError::UnsupportedVersion { found: 9, oldest: 1, supported: 2 }), "{e}");
+    assert!(e.to_string().contains("version 9, but this coach reads only versions 1 to 2"), "{e}");
+    bytes[8] = 0;
+    assert!(matches!(Recording::from_reader(&bytes[..]), Err(RecordingError::UnsupportedVersion { found: 0, .. })));
     let (mut bytes, _) = recording(1);
     bytes[20] ^= 1;
     assert!(matches!(Recording::from_reader(&bytes[..]), Err(RecordingError::CorruptHeader(_))));
+}
+
+#[test]
+fn a_format_1_recording_is_read_with_no_lead() {
+    use crate::recording::format::{HeaderV1, MAGIC, encode_record};
+    let led = Header { teams: vec![TeamHeader { vision_lead_us: 33_000, ..header().teams[0].clone() }], ..header() };
+    let (mut old, mut payload) = (MAGIC.to_vec(), Vec::new());
+    old.extend_from_slice(&1u16.to_le_bytes());
+    encode_record(&HeaderV1::from(&led), &mut payload, &mut old).unwrap();
+    for n in 0..3 {
+        encode_record(&frame(n), &mut payload, &mut old).unwrap();
+    }
+    let (header_read, frames, tail, damage) = Recording::from_reader(&old[..]).unwrap().read_all_with_damage().unwrap();
+    assert_eq!(header_read, header(), "everything but the lead, which format 1 lacks");
+    assert_eq!(frames, (0..3).map(frame).collect::<Vec<_>>());
+    assert_eq!((tail, damage.any()), (None, false));
+    let mut new = RecordingWriter::new(Vec::new(), &led).unwrap();
+    new.write_frame(&frame(0)).unwrap();
+    let bytes = new.into_inner();
+    let read = Recording::from_reader(&bytes[..]).unwrap();
+    assert_eq!(read.header().teams[0].vision_lead_us, 33_000, "format 2 keeps it");
 }
