@@ -42,9 +42,10 @@ impl Env {
     /// `opponent` as on the command line; `episode` "match" or "half"; `action` "discrete" or
     /// "continuous"; each object missing from `vision_dropout` of the frames in gaps of
     /// `vision_gap_frames` on average, bridged by coach-core's vision hold; every frame reaching
-    /// the teams `vision_latency_frames` frames after it was taken.
+    /// the teams `vision_latency_frames` frames after it was taken, and both teams leading it by
+    /// `vision_lead_ms`.
     #[new]
-    #[pyo3(signature = (opponent = "balanced", episode = "match", action = "discrete", half_secs = 300.0, decision_frames = 60, vision_dropout = 0.0, vision_gap_frames = 3.0, vision_latency_frames = 0))]
+    #[pyo3(signature = (opponent = "balanced", episode = "match", action = "discrete", half_secs = 300.0, decision_frames = 60, vision_dropout = 0.0, vision_gap_frames = 3.0, vision_latency_frames = 0, vision_lead_ms = 0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         opponent: &str,
@@ -55,6 +56,7 @@ impl Env {
         vision_dropout: f32,
         vision_gap_frames: f32,
         vision_latency_frames: u32,
+        vision_lead_ms: u64,
     ) -> PyResult<Env> {
         Ok(Env {
             config: env_config(
@@ -64,6 +66,7 @@ impl Env {
                 vision_dropout,
                 vision_gap_frames,
                 vision_latency_frames,
+                vision_lead_ms,
             )?,
             opponent: parse_opponent(opponent)?,
             action: ActionKind::parse(action)?,

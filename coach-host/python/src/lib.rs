@@ -103,7 +103,8 @@ pub fn continuous_formation(action: &[f32]) -> PyResult<Formation> {
 
 /// The environment settings the Python constructors take: each object missing from the fraction
 /// `vision_dropout` of the frames, in gaps of `vision_gap_frames` on average, and every frame
-/// reaching the teams `vision_latency_frames` frames after it was taken.
+/// reaching the teams `vision_latency_frames` frames after it was taken, which both teams lead by
+/// `vision_lead_ms`.
 pub fn env_config(
     episode: &str,
     half_secs: f32,
@@ -111,6 +112,7 @@ pub fn env_config(
     vision_dropout: f32,
     vision_gap_frames: f32,
     vision_latency_frames: u32,
+    vision_lead_ms: u64,
 ) -> PyResult<EnvConfig> {
     let episode = match episode {
         "match" => EpisodeLength::Match,
@@ -130,6 +132,7 @@ pub fn env_config(
         decision_frames,
         vision_dropout,
         vision_latency_frames,
+        vision_lead_us: vision_lead_ms.saturating_mul(1000),
         ..EnvConfig::default()
     };
     config.check_playable().map_err(PyValueError::new_err)?;

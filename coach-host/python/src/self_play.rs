@@ -25,7 +25,8 @@ pub struct SelfPlay {
 impl SelfPlay {
     /// `episode` "match" or "half"; `action` "discrete" or "continuous" for both teams.
     #[new]
-    #[pyo3(signature = (episode = "match", action = "discrete", half_secs = 300.0, decision_frames = 60, vision_dropout = 0.0, vision_gap_frames = 3.0, vision_latency_frames = 0))]
+    #[pyo3(signature = (episode = "match", action = "discrete", half_secs = 300.0, decision_frames = 60, vision_dropout = 0.0, vision_gap_frames = 3.0, vision_latency_frames = 0, vision_lead_ms = 0))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         episode: &str,
         action: &str,
@@ -34,6 +35,7 @@ impl SelfPlay {
         vision_dropout: f32,
         vision_gap_frames: f32,
         vision_latency_frames: u32,
+        vision_lead_ms: u64,
     ) -> PyResult<SelfPlay> {
         Ok(SelfPlay {
             config: env_config(
@@ -43,6 +45,7 @@ impl SelfPlay {
                 vision_dropout,
                 vision_gap_frames,
                 vision_latency_frames,
+                vision_lead_ms,
             )?,
             action: ActionKind::parse(action)?,
             env: None,

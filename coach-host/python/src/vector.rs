@@ -105,7 +105,7 @@ impl VecEnv {
 impl VecEnv {
     /// `num_envs` environments sharing the settings of `Env`; `threads` workers (0: one per core).
     #[new]
-    #[pyo3(signature = (num_envs, opponent = "balanced", episode = "match", action = "discrete", half_secs = 300.0, decision_frames = 60, threads = 0, vision_dropout = 0.0, vision_gap_frames = 3.0, vision_latency_frames = 0))]
+    #[pyo3(signature = (num_envs, opponent = "balanced", episode = "match", action = "discrete", half_secs = 300.0, decision_frames = 60, threads = 0, vision_dropout = 0.0, vision_gap_frames = 3.0, vision_latency_frames = 0, vision_lead_ms = 0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         num_envs: usize,
@@ -118,6 +118,7 @@ impl VecEnv {
         vision_dropout: f32,
         vision_gap_frames: f32,
         vision_latency_frames: u32,
+        vision_lead_ms: u64,
     ) -> PyResult<VecEnv> {
         if !(1..=4096).contains(&num_envs) {
             return Err(PyValueError::new_err(format!("num_envs must be 1..=4096, not {num_envs}")));
@@ -135,6 +136,7 @@ impl VecEnv {
                 vision_dropout,
                 vision_gap_frames,
                 vision_latency_frames,
+                vision_lead_ms,
             )?,
             opponent: parse_opponent(opponent)?,
             action: ActionKind::parse(action)?,

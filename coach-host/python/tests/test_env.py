@@ -117,6 +117,19 @@ def test_vision_latency_changes_the_episode_and_too_long_a_one_is_refused(short)
         gymnasium.make("CoachRL-v0", vision_latency_frames=-1)
 
 
+def test_a_vision_lead_changes_the_late_episode_and_too_long_a_one_is_refused(short):
+    def play(**vision):
+        return _three_steps_against_ball_coach(short, vision_latency_frames=3, **vision)
+
+    led = play(vision_lead_ms=50)
+    assert np.array_equal(play(vision_lead_ms=50), led)
+    assert not np.array_equal(play(), led), "both teams act on the world carried 50 ms forward"
+    with pytest.raises(ValueError, match="longest lead"):
+        gymnasium.make("CoachRL-v0", vision_lead_ms=201)
+    with pytest.raises(ValueError, match="longest lead"):
+        coach_rl.parallel_env(vision_lead_ms=1000)
+
+
 def test_a_shipped_compiled_model_plays_as_the_opponent(short):
     from conftest import REPO
 

@@ -31,6 +31,7 @@ use crate::sim::game::{Match, MatchConfig};
 use crate::sim::latency::MAX_LATENCY_FRAMES;
 use crate::sim::referee::RefereeConfig;
 use crate::team::{Team, TeamSpec};
+use coach_core::vision_lead::MAX_LEAD_US;
 
 /// How long an episode lasts.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -65,10 +66,16 @@ pub struct EnvConfig {
     /// (0 when absent; at most [`MAX_LATENCY_FRAMES`]). The trials play without it.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub vision_latency_frames: u32,
+    /// How far both teams of a training match, the learner included, carry each world forward
+    /// before acting on it, microseconds ([`coach_core::vision_lead`]; 0 when absent; at most
+    /// [`MAX_LEAD_US`]). A model trained with a lead is meant to be run with it (`coach run
+    /// --vision-lead-ms`). The trials play without it.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub vision_lead_us: u64,
 }
 
-fn is_zero(frames: &u32) -> bool {
-    *frames == 0
+fn is_zero<T: Default + PartialEq>(value: &T) -> bool {
+    *value == T::default()
 }
 
 impl Default for EnvConfig {
@@ -81,6 +88,7 @@ impl Default for EnvConfig {
             vision_position_sd: MatchConfig::default().vision_position_sd,
             vision_dropout: Dropout::OFF,
             vision_latency_frames: 0,
+            vision_lead_us: 0,
         }
     }
 }
@@ -96,14 +104,21 @@ impl EpisodeLength {
 }
 
 impl EnvConfig {
-    /// Refuses a vision that cannot be played: a dropout [`Dropout::check`] refuses, or a latency
-    /// over [`MAX_LATENCY_FRAMES`].
+    /// Refuses a vision that cannot be played: a dropout [`Dropout::check`] refuses, a latency
+    /// over [`MAX_LATENCY_FRAMES`] or a lead over [`MAX_LEAD_US`].
     pub fn check_playable(&self) -> Result<(), String> {
         self.vision_dropout.check()?;
         if self.vision_latency_frames > MAX_LATENCY_FRAMES {
             return Err(format!(
                 "vision_latency_frames is {}, more than the longest latency, {MAX_LATENCY_FRAMES} frames",
                 self.vision_latency_frames
+            ));
+        }
+        if self.vision_lead_us > MAX_LEAD_US {
+            return Err(format!(
+                "a vision lead of {} ms is more than the longest lead, {} ms",
+                self.vision_lead_us as f64 / 1000.0,
+                MAX_LEAD_US / 1000
             ));
         }
         Ok(())
@@ -136,6 +151,7 @@ impl EnvConfig {
             vision_position_sd: self.vision_position_sd,
             vision_dropout: self.vision_dropout,
             vision_latency_frames: self.vision_latency_frames,
+            vision_lead_us: [self.vision_lead_us; 2],
             ..MatchConfig::default()
         };
         (match_config, CoachConfig { decision_interval: self.decision_frames, ..CoachConfig::default() })

@@ -24,6 +24,7 @@ class Env:
         vision_dropout: float = 0.0,
         vision_gap_frames: float = 3.0,
         vision_latency_frames: int = 0,
+        vision_lead_ms: int = 0,
     ) -> None: ...
     def reset(self, seed: Optional[int] = None) -> npt.NDArray[np.float32]: ...
     def step(self, action: int | npt.NDArray[np.float32]) -> tuple[npt.NDArray[np.float32], float, bool, Info]: ...
@@ -46,6 +47,7 @@ class VecEnv:
         vision_dropout: float = 0.0,
         vision_gap_frames: float = 3.0,
         vision_latency_frames: int = 0,
+        vision_lead_ms: int = 0,
     ) -> None: ...
     def reset(self, obs: npt.NDArray[np.float32], seed: Optional[int] = None) -> None: ...
     def step(
@@ -70,6 +72,7 @@ class SelfPlay:
         vision_dropout: float = 0.0,
         vision_gap_frames: float = 3.0,
         vision_latency_frames: int = 0,
+        vision_lead_ms: int = 0,
     ) -> None: ...
     def reset(self, seed: Optional[int] = None) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]: ...
     def step(

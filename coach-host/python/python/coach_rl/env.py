@@ -9,7 +9,9 @@ The learner plays yellow for even episode seeds and blue for odd ones. With ``vi
 each object (ball, robot) is missing from that fraction of the vision frames, in gaps of
 ``vision_gap_frames`` on average, and both teams bridge the gaps with coach-core's vision hold,
 as ``coach play --vision-dropout`` does. With ``vision_latency_frames`` every frame reaches both
-teams that many frames after it was taken, as ``coach play --vision-latency-frames`` plays.
+teams that many frames after it was taken, as ``coach play --vision-latency-frames`` plays, and
+with ``vision_lead_ms`` both teams carry each frame's world that far forward before acting, as
+``coach run --vision-lead-ms`` does.
 """
 
 from typing import Any, Optional
@@ -37,6 +39,7 @@ class CoachRLEnv(gymnasium.Env):
         vision_dropout: float = 0.0,
         vision_gap_frames: float = 3.0,
         vision_latency_frames: int = 0,
+        vision_lead_ms: int = 0,
     ):
         check_render_mode(render_mode, self.metadata["render_modes"])
         self.render_mode = render_mode
@@ -49,6 +52,7 @@ class CoachRLEnv(gymnasium.Env):
             vision_dropout,
             vision_gap_frames,
             vision_latency_frames,
+            vision_lead_ms,
         )
         self.observation_space = observation_space()
         self.action_space = action_space(action)

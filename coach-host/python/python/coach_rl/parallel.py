@@ -31,11 +31,19 @@ class CoachRLParallelEnv(ParallelEnv):
         vision_dropout: float = 0.0,
         vision_gap_frames: float = 3.0,
         vision_latency_frames: int = 0,
+        vision_lead_ms: int = 0,
     ):
         check_render_mode(render_mode, self.metadata["render_modes"])
         self.render_mode = render_mode
         self._native = _native.SelfPlay(
-            episode, action, half_secs, decision_frames, vision_dropout, vision_gap_frames, vision_latency_frames
+            episode,
+            action,
+            half_secs,
+            decision_frames,
+            vision_dropout,
+            vision_gap_frames,
+            vision_latency_frames,
+            vision_lead_ms,
         )
         self._action = action
         self.possible_agents = list(AGENTS)

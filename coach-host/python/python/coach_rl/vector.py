@@ -44,6 +44,7 @@ class CoachRLVectorEnv(gymnasium.vector.VectorEnv):
         vision_dropout: float = 0.0,
         vision_gap_frames: float = 3.0,
         vision_latency_frames: int = 0,
+        vision_lead_ms: int = 0,
     ):
         if render_mode is not None:
             raise ValueError("the vector environment does not render; use CoachRL-v0 with render_mode='rgb_array'")
@@ -59,6 +60,7 @@ class CoachRLVectorEnv(gymnasium.vector.VectorEnv):
             vision_dropout,
             vision_gap_frames,
             vision_latency_frames,
+            vision_lead_ms,
         )
         self.single_observation_space = observation_space()
         self.single_action_space = action_space(action)

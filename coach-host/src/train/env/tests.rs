@@ -55,6 +55,33 @@ fn vision_latency_is_optional_in_a_config_checked_and_played() {
 }
 
 #[test]
+fn a_vision_lead_is_optional_in_a_config_checked_and_played_by_both_teams() {
+    let plain = serde_json::to_value(EnvConfig::default()).unwrap();
+    assert!(plain.get("vision_lead_us").is_none(), "a config without a lead is written as before");
+    let mut text = plain.clone();
+    text["vision_lead_us"] = serde_json::json!(33_000);
+    text["vision_latency_frames"] = serde_json::json!(2);
+    let config: EnvConfig = serde_json::from_value(text).unwrap();
+    assert!(config.check_deployable().is_ok());
+    assert_eq!(config.match_and_coach(4).0.vision_lead_us, [33_000; 2]);
+    let bad = EnvConfig { vision_lead_us: 200_001, ..EnvConfig::default() };
+    assert!(
+        bad.check_deployable()
+            .unwrap_err()
+            .contains("a vision lead of 200.001 ms is more than the longest lead, 200 ms")
+    );
+    let (mut env, _) = CoachEnv::new(EnvConfig { half_secs: 5.0, ..config.clone() }, 3, &TeamSpec::BallCoach);
+    env.step(Formation::OFFENSIVE);
+    assert_eq!(env.learner_coach().config().vision_lead_us, 33_000, "the learner leads too");
+    let play = |config: EnvConfig| {
+        let (mut env, _) = CoachEnv::new(EnvConfig { half_secs: 5.0, ..config }, 3, &TeamSpec::BallCoach);
+        (0..3).map(|_| env.step(Formation::OFFENSIVE).obs).collect::<Vec<_>>()
+    };
+    let late = EnvConfig { vision_lead_us: 0, ..config.clone() };
+    assert_ne!(play(config), play(late), "the teams act on the world led forward");
+}
+
+#[test]
 fn a_whole_match_changes_sides_and_starts_the_learner_over_at_half_time() {
     let config = EnvConfig { half_secs: 10.0, ..EnvConfig::default() };
     assert_eq!(config.episode, EpisodeLength::Match, "whole matches by default");
