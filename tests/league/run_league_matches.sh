@@ -4,7 +4,11 @@
 #
 #   FIRASIM=/path/to/FIRASim VSSREFEREE=/path/to/VSSReferee COACH=target/release/coach \
 #     tests/league/run_league_matches.sh --matches K --yellow SPEC --blue SPEC \
-#       [--swap-colours] [--half-secs S] [--transition T] [--out FILE.jsonl] [--work DIR]
+#       [--yellow-args ARGS] [--blue-args ARGS] [--swap-colours] [--half-secs S] [--transition T] \
+#       [--out FILE.jsonl] [--work DIR]
+#
+# --yellow-args and --blue-args are more `coach run` flags for that SPEC's team, which follow it
+# when the colours swap (e.g. --yellow-args "--vision-lead-ms 17"); the team is named with them.
 #
 # It builds nothing: FIRASIM and VSSREFEREE must be built already.  VSSReferee reads its settings
 # from src/constants/constants.json in its source tree (a path compiled into the binary, taken
@@ -34,18 +38,20 @@ set -eu
 
 HERE=$(cd "$(dirname "$0")" && pwd)
 
-usage() { sed -n '2,30p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+usage() { sed -n '2,35p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 
 if [ "${LEAGUE_IN_NS:-}" != 1 ]; then
     : "${FIRASIM:?set FIRASIM to the built FIRASim binary}"
     : "${VSSREFEREE:?set VSSREFEREE to the built VSSReferee binary}"
     : "${COACH:=$HERE/../../target/release/coach}"
-    MATCHES=1 YSPEC= BSPEC= SWAP_COLOURS=0 HALF=300 TRANSITION=1.0 OUT= WORK=
+    MATCHES=1 YSPEC= BSPEC= YARGS= BARGS= SWAP_COLOURS=0 HALF=300 TRANSITION=1.0 OUT= WORK=
     while [ $# -gt 0 ]; do
         case "$1" in
             --matches) MATCHES=$2; shift 2 ;;
             --yellow) YSPEC=$2; shift 2 ;;
             --blue) BSPEC=$2; shift 2 ;;
+            --yellow-args) YARGS=$2; shift 2 ;;
+            --blue-args) BARGS=$2; shift 2 ;;
             --swap-colours) SWAP_COLOURS=1; shift ;;
             --half-secs) HALF=$2; shift 2 ;;
             --transition) TRANSITION=$2; shift 2 ;;
@@ -75,18 +81,20 @@ if [ "${LEAGUE_IN_NS:-}" != 1 ]; then
          "(2x after a goal), STOP -> GAME_ON $TRANSITION s; watchdog $WATCHDOG s a match; logs in $WORK; lines to $OUT"
     i=1
     while [ $i -le "$MATCHES" ]; do
-        A=$YSPEC B=$BSPEC
-        if [ "$SWAP_COLOURS" = 1 ] && [ $(( (i - 1) / 2 % 2 )) = 1 ]; then A=$BSPEC B=$YSPEC; fi
+        A=$YSPEC B=$BSPEC A_ARGS=$YARGS B_ARGS=$BARGS
+        if [ "$SWAP_COLOURS" = 1 ] && [ $(( (i - 1) / 2 % 2 )) = 1 ]; then
+            A=$BSPEC B=$YSPEC A_ARGS=$BARGS B_ARGS=$YARGS
+        fi
         # A plays yellow, B blue. The first --yellow SPEC is on the left in odd matches.
         if [ $((i % 2)) = 1 ]; then FIRST_LEFT=1; else FIRST_LEFT=0; fi
         if [ "$A" = "$YSPEC" ]; then YLEFT=$FIRST_LEFT; else YLEFT=$((1 - FIRST_LEFT)); fi
         if [ $YLEFT = 1 ]; then BLUE_LEFT=0; else BLUE_LEFT=1; fi
         M=$WORK/m$i
         mkdir -p "$M"
-        echo "match $i: yellow $A ($( [ $YLEFT = 1 ] && echo left || echo right )), blue $B; started $(date -u +%H:%M:%SZ)"
+        echo "match $i: yellow $A $A_ARGS ($( [ $YLEFT = 1 ] && echo left || echo right )), blue $B $B_ARGS; started $(date -u +%H:%M:%SZ)"
         set +e
         LEAGUE_IN_NS=1 FIRASIM=$FIRASIM VSSREFEREE=$VSSREFEREE COACH=$COACH CONSTANTS=$CONSTANTS \
-            YSPEC=$A BSPEC=$B BLUE_LEFT=$BLUE_LEFT HALF=$HALF TRANSITION=$TRANSITION M=$M \
+            YSPEC=$A BSPEC=$B YARGS=$A_ARGS BARGS=$B_ARGS BLUE_LEFT=$BLUE_LEFT HALF=$HALF TRANSITION=$TRANSITION M=$M \
             WATCHDOG=$WATCHDOG MATCH_NO=$i OUT=$OUT MADE_BY=$MADE_BY \
             timeout -k 20 $((WATCHDOG + 120)) unshare -n sh "$0"
         rc=$?
@@ -148,13 +156,13 @@ if ! "$COACH" run --help 2>/dev/null | grep -q -- --swap-at-half; then
     echo "this coach has no --swap-at-half: its referee calls come through the recorder's relay with gameHalf FIRST_HALF" >&2
 fi
 python3 "$HERE/league_match.py" record --partial "$M/partial.json" --blue-left "$BLUE_LEFT" \
-    --half-secs "$HALF" --yellow "$YSPEC" --blue "$BSPEC" --deadline "$WATCHDOG" $RELAY_ARG >"$M/recorder.log" 2>&1 &
+    --half-secs "$HALF" --yellow "$YSPEC${YARGS:+ $YARGS}" --blue "$BSPEC${BARGS:+ $BARGS}" --deadline "$WATCHDOG" $RELAY_ARG >"$M/recorder.log" 2>&1 &
 REC_PID=$!
 "$COACH" run --vision firasim --commands firasim --referee $REFEREE_ARG --placements vssref --team yellow \
-    --policy "$YSPEC" --side $YSIDE --half-secs "$HALF" --record "$M/yellow.rec" >"$M/coach-yellow.log" 2>&1 &
+    --policy "$YSPEC" --side $YSIDE --half-secs "$HALF" --record "$M/yellow.rec" $YARGS >"$M/coach-yellow.log" 2>&1 &
 COACH_Y_PID=$!
 "$COACH" run --vision firasim --commands firasim --referee $REFEREE_ARG --placements vssref --team blue \
-    --policy "$BSPEC" --side $BSIDE --half-secs "$HALF" --record "$M/blue.rec" >"$M/coach-blue.log" 2>&1 &
+    --policy "$BSPEC" --side $BSIDE --half-secs "$HALF" --record "$M/blue.rec" $BARGS >"$M/coach-blue.log" 2>&1 &
 COACH_B_PID=$!
 sleep 1
 

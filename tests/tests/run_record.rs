@@ -21,18 +21,13 @@ use coach_host::recording::{self, CheckOutcome, CheckSummary, Clock, FrameRecord
 use coach_host::run::bench::fake_environment;
 use coach_host::run::record::{RUN_SOURCE, RunEvent, RunRecorder};
 use coach_host::run::runner::{EXIT_STOPS, RunSettings, RunStats, Runner};
-use coach_host::team::TeamSpec;
+use coach_tests::shipped_ddpg;
 use prost::Message;
 
 fn scratch(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("run_record");
     std::fs::create_dir_all(&dir).expect("scratch directory");
     dir.join(name)
-}
-
-fn ddpg() -> TeamSpec {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/ddpg.onnx");
-    format!("onnx:{}", path.display()).parse().expect("the shipped model loads")
 }
 
 struct Session {
@@ -64,7 +59,7 @@ impl Session {
             duration: Some(Duration::from_secs(60)),
             status_every: None,
         };
-        let spec = ddpg();
+        let spec = shipped_ddpg();
         let output = FiraSimOutput::new(commands.local_addr().unwrap(), TeamColor::Yellow).unwrap();
         let mut runner = Runner::bind(settings, spec.build(), Box::new(output)).unwrap();
         runner

@@ -11,6 +11,7 @@ use coach_host::sim::dropout::Dropout;
 use coach_host::sim::game::{self, Match, MatchConfig};
 use coach_host::sim::referee::RefereeConfig;
 use coach_host::team::TeamSpec;
+use coach_tests::shipped_ddpg;
 
 const GAPS: Dropout = Dropout { fraction: 0.1, mean_gap_frames: 3.0 };
 
@@ -22,11 +23,6 @@ fn config(vision_dropout: Dropout, vision_hold_us: u64) -> MatchConfig {
         vision_hold_us,
         ..MatchConfig::default()
     }
-}
-
-fn shipped_ddpg() -> TeamSpec {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/ddpg.onnx");
-    format!("onnx:{}", path.display()).parse().expect("the shipped model loads")
 }
 
 fn digest(config: MatchConfig) -> String {

@@ -13,6 +13,7 @@ use coach_host::recording::{self, CheckOutcome};
 use coach_host::sim::game::{self, Match, MatchConfig};
 use coach_host::sim::referee::RefereeConfig;
 use coach_host::team::TeamSpec;
+use coach_tests::shipped_ddpg;
 
 fn config(vision_latency_frames: u32) -> MatchConfig {
     MatchConfig {
@@ -21,11 +22,6 @@ fn config(vision_latency_frames: u32) -> MatchConfig {
         vision_latency_frames,
         ..MatchConfig::default()
     }
-}
-
-fn shipped_ddpg() -> TeamSpec {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/ddpg.onnx");
-    format!("onnx:{}", path.display()).parse().expect("the shipped model loads")
 }
 
 fn digest(config: MatchConfig) -> String {
