@@ -46,11 +46,14 @@ pub fn lead(world: &World, lead_us: u64) -> World {
 }
 
 /// `to`, held inside the walls an object of half-size `radius` at `from` is inside of: the side
-/// walls, the end walls, and the goal's back wall within the goal mouth. An object already past
-/// a wall (vision puts it there) is not pulled back beyond where it was.
+/// walls (a goal's own, for an object in the goal), the end walls, and the goal's back wall
+/// within the goal mouth. An object already past a wall (vision puts it there) is not pulled back
+/// beyond where it was.
 fn inside_walls(from: Vec2, to: Vec2, radius: f32) -> Vec2 {
     let bound = |was: f32, limit: f32| limit.max(libm::fabsf(was));
-    let y_limit = bound(from.y, HALF_WIDTH - radius);
+    let in_goal = libm::fabsf(from.x) > HALF_LENGTH - radius;
+    let side = if in_goal { GOAL_WIDTH / 2.0 } else { HALF_WIDTH };
+    let y_limit = bound(from.y, side - radius);
     let y = to.y.clamp(-y_limit, y_limit);
     let in_mouth = libm::fabsf(y) < GOAL_WIDTH / 2.0 - radius && libm::fabsf(from.y) < GOAL_WIDTH / 2.0 - radius;
     let end = if in_mouth { HALF_LENGTH + GOAL_DEPTH } else { HALF_LENGTH };
@@ -107,6 +110,13 @@ mod tests {
         let in_goal = led.ours[1].unwrap().pos.x;
         assert!((in_goal - (HALF_LENGTH + GOAL_DEPTH - ROBOT_SIZE / 2.0)).abs() < 1e-6, "into the goal: {in_goal}");
         assert!((led.theirs[0].unwrap().pos.y - 0.66).abs() < 1e-6, "already past the wall: held where it was seen");
+        let mut in_goal = World::default();
+        in_goal.ours[2] = Some(moving(Vec2::new(-0.8, 0.1), 0.0, Vec2::new(0.0, 2.0), 0.0));
+        let held = lead(&in_goal, MAX_LEAD_US).ours[2].unwrap().pos;
+        assert!(
+            (held - Vec2::new(-0.8, GOAL_WIDTH / 2.0 - ROBOT_SIZE / 2.0)).norm() < 1e-6,
+            "the goal's side wall: {held:?}"
+        );
     }
 
     #[test]

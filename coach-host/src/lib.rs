@@ -19,7 +19,7 @@
 //! | [`view`] | the browser viewer: `coach view`, `coach view --export`, `coach play --view` |
 //! | [`radio`] | the serial radio link: `serial:PATH@BAUD`, reconnection, link stats, fault injection, `coach bench radio` |
 //! | [`arg_values`] | command-line value parsers the commands share |
-//! | [`vision_args`] | the simulated-vision flags (dropout, the hold) `coach play` and `coach eval` share |
+//! | [`vision_args`] | the simulated-vision flags (dropout, latency, the lead, the hold) `coach play` and `coach eval` share |
 //! | [`cli`] | the `coach` command line |
 //!
 //! The modules that take bytes from outside the process (`net`, `radio`, `recording`, `view`)

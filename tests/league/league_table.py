@@ -11,11 +11,13 @@ import sys
 
 
 def short(spec):
-    if spec.startswith("onnx:"):
+    """A team's name: DDPG or DDQN for a shipped model, with any more `coach run` flags it had."""
+    policy, _, flags = spec.partition(" ")
+    if policy.startswith("onnx:"):
         for name in ("ddpg", "ddqn"):
-            if name in spec:
-                return name.upper()
-    return spec
+            if name in policy:
+                policy = name.upper()
+    return f"{policy} {flags}" if flags else policy
 
 
 def main():

@@ -76,18 +76,18 @@ if [ "${LEAGUE_IN_NS:-}" != 1 ]; then
     HALF_INT=${HALF%.*}
     WATCHDOG=$((2 * HALF_INT + 400))
     MADE_BY="FIRASIM=$FIRASIM VSSREFEREE=$VSSREFEREE COACH=$COACH $0 $*"
-    echo "league matches: $MATCHES x ($YSPEC v $BSPEC), halves of $HALF s; VSSReferee transitionTime $TRANSITION s:" \
+    echo "league matches: $MATCHES x ($YSPEC${YARGS:+ $YARGS} v $BSPEC${BARGS:+ $BARGS}), halves of $HALF s; VSSReferee transitionTime $TRANSITION s:" \
          "long stop before each half $(python3 -c "print(60*$TRANSITION)") s, foul -> placement + STOP $TRANSITION s" \
          "(2x after a goal), STOP -> GAME_ON $TRANSITION s; watchdog $WATCHDOG s a match; logs in $WORK; lines to $OUT"
     i=1
     while [ $i -le "$MATCHES" ]; do
-        A=$YSPEC B=$BSPEC A_ARGS=$YARGS B_ARGS=$BARGS
+        A=$YSPEC B=$BSPEC A_ARGS=$YARGS B_ARGS=$BARGS SWAPPED=0
         if [ "$SWAP_COLOURS" = 1 ] && [ $(( (i - 1) / 2 % 2 )) = 1 ]; then
-            A=$BSPEC B=$YSPEC A_ARGS=$BARGS B_ARGS=$YARGS
+            A=$BSPEC B=$YSPEC A_ARGS=$BARGS B_ARGS=$YARGS SWAPPED=1
         fi
         # A plays yellow, B blue. The first --yellow SPEC is on the left in odd matches.
         if [ $((i % 2)) = 1 ]; then FIRST_LEFT=1; else FIRST_LEFT=0; fi
-        if [ "$A" = "$YSPEC" ]; then YLEFT=$FIRST_LEFT; else YLEFT=$((1 - FIRST_LEFT)); fi
+        if [ $SWAPPED = 0 ]; then YLEFT=$FIRST_LEFT; else YLEFT=$((1 - FIRST_LEFT)); fi
         if [ $YLEFT = 1 ]; then BLUE_LEFT=0; else BLUE_LEFT=1; fi
         M=$WORK/m$i
         mkdir -p "$M"

@@ -1,8 +1,9 @@
 //! Vision latency in simulated matches: a frame reaches the teams the configured number of frames
 //! after the camera took it; a late match is as reproducible as one on time and plays
 //! differently; a recording of one replays identically, since it holds the frames as the teams
-//! received them and each team's lead; and coach-core's lead puts the objects of a late frame nearer where they are
-//! by then, so a team that leads its late frames outscores its twin that acts on them as seen.
+//! received them and each team's lead; coach-core's lead puts the objects of a late frame nearer
+//! where they are by then, so a team that leads its late frames outscores its twin that acts on
+//! them as seen.
 
 use std::path::{Path, PathBuf};
 
@@ -37,6 +38,8 @@ fn frames_until_the_moved_ball_is_seen(latency: u32) -> usize {
         game.step();
     }
     game.arrange(|p| p.place_ball(moved, Vec2::zeros()));
+    let now = game.world_now(TeamColor::Yellow).expect("the camera sees the ball").ball.pos;
+    assert!((now - moved).norm() < 0.02, "the field now, which rewards are judged on, has it at once");
     let mut stale = 0;
     loop {
         let mut seen = false;
@@ -110,8 +113,10 @@ fn the_lead_puts_a_late_frames_objects_nearer_where_they_are_by_then() {
     let world = |raw: &RawFrame| World::from_raw(raw, TeamColor::Yellow, Side::Left).ok();
     let (mut moved, mut turned) = ([0.0f64; 2], [0.0f64; 2]);
     let (mut moving, mut turning) = (0usize, 0usize);
-    // The frame seen `latency` frames on is the one taken when this one was seen.
-    for (then, now) in seen.iter().zip(&seen[latency as usize..]) {
+    // The frame seen `latency` frames on is the one taken when this one was seen. The first
+    // `latency` frames seen are all the first one taken.
+    let n = latency as usize;
+    for (then, now) in seen[n..].iter().zip(&seen[2 * n..]) {
         let (Some(then), Some(now)) = (world(then), world(now)) else { continue };
         let ahead = lead(&then, lead_us);
         for ((t, a), n) in objects(&then).into_iter().zip(objects(&ahead)).zip(objects(&now)) {

@@ -13,6 +13,9 @@
 //! - [`Coach::observe`], [`Coach::set_formation`] and [`Coach::act`], for a training environment
 //!   that chooses the formation itself.
 //!
+//! Every way in ([`Coach::preview`] too) first carries the world [`CoachConfig::vision_lead_us`]
+//! forward ([`crate::vision_lead`]), so all of them observe and act on the same led world.
+//!
 //! A coach reads no clock and draws no random numbers: time is an input, so the same inputs give
 //! bit-identical outputs (provided its policy is deterministic). The work per tick is bounded:
 //! one policy call at most, and the skills.
@@ -41,6 +44,7 @@ use crate::observation::{self, FRAME_DIM, MatchInfo, Observation, ObservationSta
 use crate::policy::{Decision, Policy, PolicyError};
 use crate::robot::WheelSpeeds;
 use crate::skills::TeamSkills;
+use crate::vision_lead::lead;
 use crate::world::{ROBOTS_PER_TEAM, World, WorldError};
 
 /// Longest time without a valid frame before the robots are stopped, microseconds.
@@ -187,13 +191,23 @@ impl<P: Policy> Coach<P> {
             return None;
         }
         let mut stack = self.stack.clone();
-        stack.push(observation::frame_features(world, info, self.formation));
+        stack.push(observation::frame_features(&self.led(world), info, self.formation));
         observation::stacked(&stack)
     }
 
     /// Pushes the frame's features; returns the stacked observation when a decision is due (the
     /// first frame, then every `decision_interval` frames).
     pub fn observe(&mut self, world: &World, info: &MatchInfo) -> Option<Observation> {
+        let led = self.led(world);
+        self.observe_led(&led, info)
+    }
+
+    /// The world a coach acts on: `world` carried [`CoachConfig::vision_lead_us`] forward.
+    fn led(&self, world: &World) -> World {
+        lead(world, self.config.vision_lead_us)
+    }
+
+    fn observe_led(&mut self, world: &World, info: &MatchInfo) -> Option<Observation> {
         self.stack.push(observation::frame_features(world, info, self.formation));
         let interval = self.config.decision_interval.max(1);
         let since = match self.frames_since_decision {
@@ -211,6 +225,10 @@ impl<P: Policy> Coach<P> {
 
     /// The role skills' wheel commands for the formation in force.
     pub fn act(&self, world: &World) -> [WheelSpeeds; ROBOTS_PER_TEAM] {
+        self.act_led(&self.led(world))
+    }
+
+    fn act_led(&self, world: &World) -> [WheelSpeeds; ROBOTS_PER_TEAM] {
         self.skills.commands(world, self.formation).map(WheelSpeeds::sanitized)
     }
 
@@ -232,10 +250,9 @@ impl<P: Policy> Coach<P> {
         };
         self.last_valid_us = Some(now);
         self.vision_ok = true;
-        let led = crate::vision_lead::lead(world, self.config.vision_lead_us);
-        let world = &led;
+        let world = self.led(world);
         let mut out = self.undecided([WheelSpeeds::STOP; ROBOTS_PER_TEAM], None);
-        if let Some(obs) = self.observe(world, info) {
+        if let Some(obs) = self.observe_led(&world, info) {
             out.decided = true;
             match self.policy.decide(&obs) {
                 Ok(decision) => {
@@ -250,7 +267,7 @@ impl<P: Policy> Coach<P> {
             }
         }
         out.formation = self.formation;
-        out.wheels = self.act(world);
+        out.wheels = self.act_led(&world);
         self.last_wheels = out.wheels;
         out
     }

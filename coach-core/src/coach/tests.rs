@@ -190,11 +190,24 @@ fn a_lead_observes_and_acts_on_the_world_carried_forward() {
 
 #[test]
 fn observe_and_act_see_what_tick_sees() {
-    let (mut deployed, mut trained) = (coach(Hashing::default()), coach(Hashing::default()));
+    for vision_lead_us in [0, 50_000] {
+        observe_and_act_see_what_tick_sees_leading_by(vision_lead_us);
+    }
+}
+
+fn observe_and_act_see_what_tick_sees_leading_by(vision_lead_us: u64) {
+    let config = CoachConfig { vision_lead_us, ..CoachConfig::default() };
+    let led = || Coach::new(Hashing::default(), TeamSkills::default(), config);
+    let (mut deployed, mut trained) = (led(), led());
     for t in 0..300 {
-        let (w, info) = (world_at(t), info_at(t));
+        let (mut w, info) = (world_at(t), info_at(t));
+        for r in w.ours.iter_mut().flatten() {
+            (r.vel, r.omega) = (Vec2::new(0.3, 0.2), -1.5);
+        }
+        let preview = trained.preview(&w, &info);
         let out = deployed.tick(t as u64 * FRAME_US, Ok(&w), &info);
         let obs = trained.observe(&w, &info);
+        assert_eq!(preview, obs, "a preview is the observation the frame brings");
         assert_eq!(obs.is_some(), out.decided);
         if let Some(obs) = obs {
             assert_eq!(Some(obs), deployed.policy().last);

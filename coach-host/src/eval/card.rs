@@ -71,7 +71,8 @@ pub struct RunFacts<'a> {
     pub half_secs: f32,
     /// Seed of the first match against each opponent.
     pub seed: u64,
-    /// Simulated vision: dropout and the hold (recorded only when not the default).
+    /// Simulated vision: dropout, latency, the teams' lead and hold (recorded only when not the
+    /// default).
     pub vision: VisionArgs,
 }
 
@@ -154,6 +155,13 @@ pub fn training_facts(card: &Value) -> Vec<(&'static str, String)> {
             _ => "one per formation (the paper's)",
         };
         facts.insert(2, ("Q-values", values.to_string()));
+    }
+    let env = &t["config"]["env"];
+    if let Some(frames) = env["vision_latency_frames"].as_u64() {
+        facts.push(("vision latency in training, frames", frames.to_string()));
+    }
+    if let Some(lead_us) = env["vision_lead_us"].as_u64() {
+        facts.push(("vision lead in training (run it with the same), µs", lead_us.to_string()));
     }
     facts
 }

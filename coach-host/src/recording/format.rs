@@ -18,7 +18,8 @@
 //!
 //! The structs here are plain data, as postcard needs them; they mirror coach-core's types that
 //! have no serde form ([`MatchInfo`], [`Decision`]) and convert both ways. Changing any of them
-//! changes the bytes: bump [`FORMAT_VERSION`] knowingly (the golden-bytes test will fail first).
+//! changes the bytes: bump [`FORMAT_VERSION`] knowingly (the golden-bytes test will fail first),
+//! and keep a mirror of the old header (`HeaderV1` for format 1) that the reader converts.
 
 use coach_core::field::Side;
 use coach_core::formation::Formation;
@@ -110,7 +111,7 @@ pub struct TeamHeader {
 }
 
 /// A [`TeamHeader`] of format 1, which had no lead.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Deserialize)]
 pub(crate) struct TeamHeaderV1 {
     color: TeamColor,
     spec: String,
@@ -119,7 +120,7 @@ pub(crate) struct TeamHeaderV1 {
 }
 
 /// A [`Header`] of format 1.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Deserialize)]
 pub(crate) struct HeaderV1 {
     obs_version: u32,
     wire_version: u8,
@@ -144,26 +145,6 @@ impl From<HeaderV1> for Header {
             source: h.source,
             clock: h.clock,
             sim: h.sim,
-            teams: teams.collect(),
-        }
-    }
-}
-
-#[cfg(test)]
-impl From<&Header> for HeaderV1 {
-    fn from(h: &Header) -> HeaderV1 {
-        let teams = h.teams.iter().map(|t| TeamHeaderV1 {
-            color: t.color,
-            spec: t.spec.clone(),
-            coached: t.coached,
-            model: t.model,
-        });
-        HeaderV1 {
-            obs_version: h.obs_version,
-            wire_version: h.wire_version,
-            source: h.source.clone(),
-            clock: h.clock,
-            sim: h.sim.clone(),
             teams: teams.collect(),
         }
     }

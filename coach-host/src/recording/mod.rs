@@ -15,8 +15,9 @@
 //!
 //! # Reading a recording
 //!
-//! [`Recording::open`] reads and checks the header (a file that is not a recording, or of
-//! another format version, is an error); the recording is then an iterator of
+//! [`Recording::open`] reads and checks the header (a file that is not a recording, or of a
+//! format version this build does not read, is an error; format 1, from before the teams' lead,
+//! is read as without one); the recording is then an iterator of
 //! [`FrameRecord`]s. The iterator stops cleanly before a torn or corrupt last record (a writer
 //! killed mid-frame) and [`Recording::tail`] says how many bytes it ignored. Each item is a
 //! `Result` only for I/O errors.

@@ -205,8 +205,11 @@ impl<R: Read> Recording<R> {
             Framed::Bad(TailReason::BadLength) => return Err(RecordingError::CorruptHeader("impossible length")),
             Framed::Bad(_) => return Err(RecordingError::CorruptHeader("checksum mismatch")),
         }
-        let header =
-            if found == 1 { decode_exact::<HeaderV1>(&rec.buf).map(Header::from) } else { decode_exact(&rec.buf) };
+        let header = if found == OLDEST_FORMAT_VERSION {
+            decode_exact::<HeaderV1>(&rec.buf).map(Header::from)
+        } else {
+            decode_exact(&rec.buf)
+        };
         rec.header = header.ok_or(RecordingError::CorruptHeader("undecodable header"))?;
         Ok(rec)
     }

@@ -98,7 +98,8 @@ pub fn command(args: &RunArgs) -> Result<()> {
     let mut coach = plan.policy.build();
     coach.set_vision_lead_us(plan.vision_lead_us);
     tracing::info!(team = ?plan.settings.team, side = ?plan.settings.first_half_side, policy = %plan.policy,
-        vision = %plan.settings.vision, referee = ?plan.settings.referee, "coach run starting");
+        vision = %plan.settings.vision, referee = ?plan.settings.referee, vision_lead_us = plan.vision_lead_us,
+        "coach run starting");
     let (team, first_half_side, half_secs) =
         (plan.settings.team, plan.settings.first_half_side, plan.settings.half_secs);
     let mut runner = Runner::bind(plan.settings, coach, output)?;

@@ -202,6 +202,8 @@ pub struct Match {
     /// The frame the teams were given this frame.
     last_raw: RawFrame,
     delay: DelayLine<RawFrame>,
+    /// The camera's frame of now, when it has not reached the teams yet (a latency).
+    taken_late: Option<RawFrame>,
     /// `last_raw` with the hold's stand-ins, when it lacks something the hold has.
     given: Option<RawFrame>,
     hold: VisionHold,
@@ -233,6 +235,7 @@ impl Match {
             started: Instant::now(),
             last_raw: RawFrame::default(),
             delay: DelayLine::default(),
+            taken_late: None,
             given: None,
             hold: VisionHold::new(config.vision_hold_us),
             dropout: DropoutState::default(),
@@ -290,6 +293,9 @@ impl Match {
     /// first one taken, until one is due).
     fn delivered(&mut self) -> RawFrame {
         let taken = self.vision();
+        if self.config.vision_latency_frames > 0 {
+            self.taken_late = Some(taken.clone());
+        }
         match self.delay.pass(self.config.vision_latency_frames, taken) {
             Some(due) => due,
             None => self.delay.oldest().cloned().unwrap_or_default(),
@@ -332,14 +338,36 @@ impl Match {
         self.validated(color).ok()
     }
 
+    /// The world as the camera shows it to `color` this frame, before any latency: with none,
+    /// [`Match::world`]; with one, the frame just taken, which the teams receive later (objects it
+    /// lacks are not stood in for). What the field did, for judging rewards by.
+    pub fn world_now(&self, color: TeamColor) -> Option<World> {
+        match &self.taken_late {
+            Some(raw) => World::from_raw(raw, color, self.referee.side(color)).ok(),
+            None => self.world(color),
+        }
+    }
+
     fn validated(&self, color: TeamColor) -> Result<World, WorldError> {
         World::from_raw(self.given.as_ref().unwrap_or(&self.last_raw), color, self.referee.side(color))
     }
 
-    /// Rearranges the field by hand (tests and scripted situations), then refreshes vision.
+    /// Rearranges the field by hand (tests and scripted situations), then has the camera look
+    /// again: with a latency the teams receive the new frame as late as any other, in place of
+    /// the one taken at this instant.
     pub fn arrange(&mut self, place: impl FnOnce(&mut Physics)) {
         place(&mut self.physics);
-        self.last_raw = self.delivered();
+        let retaken = self.vision();
+        if self.config.vision_latency_frames > 0 {
+            self.taken_late = Some(retaken.clone());
+        }
+        match self.delay.replace_newest(retaken) {
+            Some(now) => self.last_raw = now,
+            None if self.frames < u64::from(self.config.vision_latency_frames) => {
+                self.last_raw = self.delay.oldest().cloned().unwrap_or_default();
+            }
+            None => {}
+        }
         self.fill_gaps();
     }
 

@@ -44,6 +44,19 @@ impl<T> DelayLine<T> {
         self.pending.front()
     }
 
+    /// Takes `retaken` in place of the newest frame not yet delivered (the camera looked again
+    /// at the same instant), or, when every frame has been delivered, hands it back: it is due
+    /// now.
+    pub fn replace_newest(&mut self, retaken: T) -> Option<T> {
+        match self.pending.back_mut() {
+            Some(newest) => {
+                *newest = retaken;
+                None
+            }
+            None => Some(retaken),
+        }
+    }
+
     /// Frames taken and not yet delivered.
     pub fn in_flight(&self) -> usize {
         self.pending.len()
@@ -69,6 +82,17 @@ mod tests {
         let delivered: Vec<Option<u32>> = (0..8).map(|k| line.pass(3, k)).collect();
         assert_eq!(delivered, [None, None, None, Some(0), Some(1), Some(2), Some(3), Some(4)]);
         assert_eq!(line.in_flight(), 3);
+    }
+
+    #[test]
+    fn a_retaken_frame_replaces_the_newest_or_is_due_at_once() {
+        let mut line = DelayLine::default();
+        assert_eq!(line.replace_newest(7), Some(7), "nothing in flight: due now");
+        for k in 0..4 {
+            line.pass(2, k);
+        }
+        assert_eq!(line.replace_newest(30), None);
+        assert_eq!((line.in_flight(), line.pass(2, 4), line.pass(2, 5)), (2, Some(2), Some(30)));
     }
 
     #[test]

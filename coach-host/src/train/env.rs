@@ -216,12 +216,14 @@ impl FrameStart {
             goals_against: referee.goals(team.other()),
             penalties: referee.penalties(team),
             faults: referee.attack_faults(team),
-            ball: game.world(team).map(|w| w.ball.pos),
+            ball: game.world_now(team).map(|w| w.ball.pos),
         }
     }
 
     /// What the frame just played earned the team: coach-core's reward terms and the events
-    /// behind them. A restart teleports the ball, which is no progress of the team's.
+    /// behind them, the ball's progress judged on the camera's frames of now
+    /// ([`Match::world_now`]), not on the late ones the teams receive. A restart teleports the
+    /// ball, which is no progress of the team's.
     pub fn outcome(&self, weights: &RewardWeights, game: &Match, restart: bool) -> (RewardTerms, FrameEvents) {
         let referee = game.referee();
         let counted = |now: u16, then: u16| u8::try_from(now.saturating_sub(then)).unwrap_or(u8::MAX);
@@ -231,7 +233,7 @@ impl FrameStart {
             penalties_committed: counted(referee.penalties(self.team), self.penalties),
             attack_faults: counted(referee.attack_faults(self.team), self.faults),
         };
-        let (from, to) = match (restart, self.ball, game.world(self.team)) {
+        let (from, to) = match (restart, self.ball, game.world_now(self.team)) {
             (false, Some(b), Some(w)) => (b, w.ball.pos),
             _ => (Default::default(), Default::default()),
         };

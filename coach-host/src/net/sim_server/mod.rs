@@ -9,7 +9,7 @@
 //! 3. publishes the `Environment` (with our referee's goal counters, which FIRASim leaves 0),
 //!    without the objects a simulated camera lost in this frame
 //!    ([`SimServerSettings::vision_dropout`]; off by default, as FIRASim sends every object),
-//!    or, with a latency ([`SimServerSettings::vision_latency_frames`]; none by default), the frame
+//!    and, with a latency ([`SimServerSettings::vision_latency_frames`]; none by default), the frame
 //!    taken that many frames before, as a real camera's frames reach the teams late.
 //!
 //! A restart our referee calls is published as a `VSSRef_Command`; play then stands still for
@@ -100,7 +100,8 @@ pub struct ServerResult {
     pub penalties_blue: u16,
     /// Free balls.
     pub free_balls: u16,
-    /// Frames played (each published, [`SimServerSettings::vision_latency_frames`] later).
+    /// Frames played (each published [`SimServerSettings::vision_latency_frames`] later; the last
+    /// that many are never published).
     pub frames: u64,
     /// Match seconds played.
     pub match_seconds: f32,

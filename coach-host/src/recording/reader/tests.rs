@@ -145,12 +145,22 @@ fn not_a_recording_and_another_version_are_refused() {
 }
 
 #[test]
-fn a_format_1_recording_is_read_with_no_lead() {
-    use crate::recording::format::{HeaderV1, MAGIC, encode_record};
+fn a_format_1_recording_is_read_with_no_lead_and_format_2_keeps_the_lead() {
+    use crate::recording::format::{MAGIC, RECORD_CRC, encode_record};
+    // `header()` in format 1: obs version 2, wire version 1, "test", Simulated, no sim, one team:
+    // Yellow, "ball-coach", coached, no model.
+    let v1: &[u8] = &[
+        2, 1, 4, b't', b'e', b's', b't', 0, 0, 1, 0, 10, b'b', b'a', b'l', b'l', b'-', b'c', b'o', b'a', b'c', b'h', 1,
+        0,
+    ];
     let led = Header { teams: vec![TeamHeader { vision_lead_us: 33_000, ..header().teams[0].clone() }], ..header() };
+    let v2 = [v1, &[0xe8, 0x81, 0x02]].concat();
+    assert_eq!(postcard::to_allocvec(&led).unwrap(), v2, "format 2: the same, then the lead (varint 33 000)");
     let (mut old, mut payload) = (MAGIC.to_vec(), Vec::new());
     old.extend_from_slice(&1u16.to_le_bytes());
-    encode_record(&HeaderV1::from(&led), &mut payload, &mut old).unwrap();
+    old.extend_from_slice(&(v1.len() as u32).to_le_bytes());
+    old.extend_from_slice(&RECORD_CRC.checksum(v1).to_le_bytes());
+    old.extend_from_slice(v1);
     for n in 0..3 {
         encode_record(&frame(n), &mut payload, &mut old).unwrap();
     }
