@@ -16,69 +16,58 @@ fn only_the_deployed_decision_interval_can_be_trained() {
     assert!(err.contains("decide every 60 frames"), "{err}");
 }
 
+/// The default config with `field` set to `value` as a config file would give it; checks that
+/// the default config does not write the field at all (so configs without it read as before).
+fn config_with(field: &str, value: serde_json::Value) -> EnvConfig {
+    let mut text = serde_json::to_value(EnvConfig::default()).unwrap();
+    assert!(text.get(field).is_none(), "a config without {field} is written as before");
+    text[field] = value;
+    serde_json::from_value(text).unwrap()
+}
+
+/// The observations of the learner's first `steps` decisions in a 2 × 5 s match against
+/// ball-coach.
+fn first_observations(config: &EnvConfig, steps: usize) -> Vec<Observation> {
+    let (mut env, _) = CoachEnv::new(EnvConfig { half_secs: 5.0, ..config.clone() }, 3, &TeamSpec::BallCoach);
+    (0..steps).map(|_| env.step(Formation::OFFENSIVE).obs).collect()
+}
+
 #[test]
 fn vision_dropout_is_optional_in_a_config_checked_and_played() {
-    let off = serde_json::to_value(EnvConfig::default()).unwrap();
-    assert!(off.get("vision_dropout").is_none(), "a config without dropout is written as before");
-    let mut text = off.clone();
-    text["vision_dropout"] = serde_json::json!({ "fraction": 0.1 });
-    let config: EnvConfig = serde_json::from_value(text).unwrap();
+    let config = config_with("vision_dropout", serde_json::json!({ "fraction": 0.1 }));
     assert_eq!(config.vision_dropout, Dropout { fraction: 0.1, ..Dropout::OFF });
     assert!(config.check_deployable().is_ok());
     let bad = EnvConfig { vision_dropout: Dropout { fraction: 0.9, mean_gap_frames: 1.0 }, ..EnvConfig::default() };
     assert!(bad.check_deployable().unwrap_err().contains("cannot be reached"));
-    let play = |config: EnvConfig| {
-        let (mut env, _) = CoachEnv::new(EnvConfig { half_secs: 5.0, ..config }, 3, &TeamSpec::BallCoach);
-        (0..5).map(|_| env.step(Formation::OFFENSIVE).obs).collect::<Vec<_>>()
-    };
-    assert_ne!(play(config), play(EnvConfig::default()), "the learner sees the gaps' stand-ins");
+    let plain = first_observations(&EnvConfig::default(), 5);
+    assert_ne!(first_observations(&config, 5), plain, "the learner sees the gaps' stand-ins");
 }
 
 #[test]
 fn vision_latency_is_optional_in_a_config_checked_and_played() {
-    let on_time = serde_json::to_value(EnvConfig::default()).unwrap();
-    assert!(on_time.get("vision_latency_frames").is_none(), "a config without latency is written as before");
-    let mut text = on_time.clone();
-    text["vision_latency_frames"] = serde_json::json!(2);
-    let config: EnvConfig = serde_json::from_value(text).unwrap();
+    let config = config_with("vision_latency_frames", serde_json::json!(2));
     assert_eq!(config.vision_latency_frames, 2);
     assert!(config.check_deployable().is_ok());
-    let (match_config, _) = config.match_and_coach(4);
-    assert_eq!(match_config.vision_latency_frames, 2);
+    assert_eq!(config.match_and_coach(4).0.vision_latency_frames, 2);
     let bad = EnvConfig { vision_latency_frames: 61, ..EnvConfig::default() };
     assert!(bad.check_deployable().unwrap_err().contains("longest latency, 60 frames"));
-    let play = |config: EnvConfig| {
-        let (mut env, _) = CoachEnv::new(EnvConfig { half_secs: 5.0, ..config }, 3, &TeamSpec::BallCoach);
-        (0..3).map(|_| env.step(Formation::OFFENSIVE).obs).collect::<Vec<_>>()
-    };
-    assert_ne!(play(config), play(EnvConfig::default()), "the learner sees late frames");
+    let plain = first_observations(&EnvConfig::default(), 3);
+    assert_ne!(first_observations(&config, 3), plain, "the learner sees late frames");
 }
 
 #[test]
 fn a_vision_lead_is_optional_in_a_config_checked_and_played_by_both_teams() {
-    let plain = serde_json::to_value(EnvConfig::default()).unwrap();
-    assert!(plain.get("vision_lead_us").is_none(), "a config without a lead is written as before");
-    let mut text = plain.clone();
-    text["vision_lead_us"] = serde_json::json!(33_000);
-    text["vision_latency_frames"] = serde_json::json!(2);
-    let config: EnvConfig = serde_json::from_value(text).unwrap();
+    let config = EnvConfig { vision_latency_frames: 2, ..config_with("vision_lead_us", serde_json::json!(33_000)) };
     assert!(config.check_deployable().is_ok());
     assert_eq!(config.match_and_coach(4).0.vision_lead_us, [33_000; 2]);
     let bad = EnvConfig { vision_lead_us: 200_001, ..EnvConfig::default() };
-    assert!(
-        bad.check_deployable()
-            .unwrap_err()
-            .contains("a vision lead of 200.001 ms is more than the longest lead, 200 ms")
-    );
+    let refusal = bad.check_deployable().unwrap_err();
+    assert!(refusal.contains("a vision lead of 200.001 ms is more than the longest lead, 200 ms"), "{refusal}");
     let (mut env, _) = CoachEnv::new(EnvConfig { half_secs: 5.0, ..config.clone() }, 3, &TeamSpec::BallCoach);
     env.step(Formation::OFFENSIVE);
     assert_eq!(env.learner_coach().config().vision_lead_us, 33_000, "the learner leads too");
-    let play = |config: EnvConfig| {
-        let (mut env, _) = CoachEnv::new(EnvConfig { half_secs: 5.0, ..config }, 3, &TeamSpec::BallCoach);
-        (0..3).map(|_| env.step(Formation::OFFENSIVE).obs).collect::<Vec<_>>()
-    };
     let late = EnvConfig { vision_lead_us: 0, ..config.clone() };
-    assert_ne!(play(config), play(late), "the teams act on the world led forward");
+    assert_ne!(first_observations(&config, 3), first_observations(&late, 3), "the teams act on the world led forward");
 }
 
 #[test]
