@@ -201,9 +201,9 @@ pub struct Match {
     started: Instant,
     /// The frame the teams were given this frame.
     last_raw: RawFrame,
+    /// The frames taken but not yet given to the teams; with a latency, the newest is the
+    /// camera's frame of now.
     delay: DelayLine<RawFrame>,
-    /// The camera's frame of now, when it has not reached the teams yet (a latency).
-    taken_late: Option<RawFrame>,
     /// `last_raw` with the hold's stand-ins, when it lacks something the hold has.
     given: Option<RawFrame>,
     hold: VisionHold,
@@ -235,7 +235,6 @@ impl Match {
             started: Instant::now(),
             last_raw: RawFrame::default(),
             delay: DelayLine::default(),
-            taken_late: None,
             given: None,
             hold: VisionHold::new(config.vision_hold_us),
             dropout: DropoutState::default(),
@@ -293,9 +292,6 @@ impl Match {
     /// first one taken, until one is due).
     fn delivered(&mut self) -> RawFrame {
         let taken = self.vision();
-        if self.config.vision_latency_frames > 0 {
-            self.taken_late = Some(taken.clone());
-        }
         match self.delay.pass(self.config.vision_latency_frames, taken) {
             Some(due) => due,
             None => self.delay.oldest().cloned().unwrap_or_default(),
@@ -342,7 +338,7 @@ impl Match {
     /// [`Match::world`]; with one, the frame just taken, which the teams receive later (objects it
     /// lacks are not stood in for). What the field did, for judging rewards by.
     pub fn world_now(&self, color: TeamColor) -> Option<World> {
-        match &self.taken_late {
+        match self.delay.newest() {
             Some(raw) => World::from_raw(raw, color, self.referee.side(color)).ok(),
             None => self.world(color),
         }
@@ -358,9 +354,6 @@ impl Match {
     pub fn arrange(&mut self, place: impl FnOnce(&mut Physics)) {
         place(&mut self.physics);
         let retaken = self.vision();
-        if self.config.vision_latency_frames > 0 {
-            self.taken_late = Some(retaken.clone());
-        }
         match self.delay.replace_newest(retaken) {
             Some(now) => self.last_raw = now,
             None if self.frames < u64::from(self.config.vision_latency_frames) => {

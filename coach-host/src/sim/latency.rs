@@ -44,6 +44,11 @@ impl<T> DelayLine<T> {
         self.pending.front()
     }
 
+    /// The newest frame not yet delivered: the one taken last, unless it was due at once.
+    pub fn newest(&self) -> Option<&T> {
+        self.pending.back()
+    }
+
     /// Takes `retaken` in place of the newest frame not yet delivered (the camera looked again
     /// at the same instant), or, when every frame has been delivered, hands it back: it is due
     /// now.
@@ -101,7 +106,7 @@ mod tests {
         for k in 0..5 {
             line.pass(4, k);
         }
-        assert_eq!(line.oldest(), Some(&1));
+        assert_eq!((line.oldest(), line.newest()), (Some(&1), Some(&4)));
         assert_eq!(line.pass(1, 5), Some(4));
         assert_eq!(line.in_flight(), 1);
         let mut capped = DelayLine::default();
