@@ -116,6 +116,7 @@ impl Policy for TeamPolicy {
 
 /// A team: coach-core's coach loop around its policy, with the default skills and timing (a
 /// decision every 60 frames, 100 ms vision timeout).
+#[derive(Clone, Debug)]
 pub struct Team {
     coach: Coach<TeamPolicy>,
     name: String,

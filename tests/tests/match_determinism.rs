@@ -2,21 +2,25 @@
 //! different seed a different one, and one fixed match matches the digest committed in
 //! `tests/expected/match_seed7.digest`. When physics, skills or the referee change on purpose,
 //! regenerate it with `COACH_BLESS=1 cargo test -p coach-tests --test match_determinism` and
-//! review the change in the diff.
+//! review the change in the diff. A match cloned midway plays on exactly as the original does,
+//! which the rollout planner (`coach-host/examples/rollout_planner.rs`) stands on.
 
 use coach_core::formation::Formation;
 use coach_host::sim::game::{self, MatchConfig};
 use coach_host::sim::referee::RefereeConfig;
 use coach_host::team::TeamSpec;
 
-fn short_match(seed: u64) -> game::MatchResult {
-    let config = MatchConfig {
+fn short_match_config(seed: u64) -> MatchConfig {
+    MatchConfig {
         seed,
         referee: RefereeConfig { half_secs: 20.0, ..RefereeConfig::default() },
         ..MatchConfig::default()
-    };
+    }
+}
+
+fn short_match(seed: u64) -> game::MatchResult {
     game::play(
-        config,
+        short_match_config(seed),
         TeamSpec::Fixed(Formation::BALANCED).build(),
         TeamSpec::Fixed(Formation::HEAVILY_OFFENSIVE).build(),
     )
@@ -42,4 +46,29 @@ fn a_fixed_match_matches_the_committed_digest() {
     let expected =
         std::fs::read_to_string(path).expect("tests/expected/match_seed7.digest exists (COACH_BLESS=1 writes it)");
     assert_eq!(line, expected, "the match of seed 7 changed; if on purpose, regenerate with COACH_BLESS=1");
+}
+
+#[test]
+fn a_match_cloned_midway_plays_on_as_the_original() {
+    let config = short_match_config(5);
+    let play = || game::Match::new(config, TeamSpec::Fixed(Formation::BALANCED).build(), TeamSpec::BallCoach.build());
+    let mut whole = play();
+    whole.run();
+    let expected = whole.result();
+    assert!(expected.frames > 2000 && !expected.events.is_empty(), "a match with play and events to compare");
+    let mut original = play();
+    let (mut frame, mut clones) = (0u64, 0);
+    while !original.finished() {
+        if frame % 101 == 50 {
+            let mut clone = original.clone();
+            clone.run();
+            let got = clone.result();
+            assert_eq!(got.digest, expected.digest, "cloned at frame {frame}");
+            assert_eq!(got.events, expected.events);
+            clones += 1;
+        }
+        original.step();
+        frame += 1;
+    }
+    assert!(clones > 20);
 }

@@ -189,7 +189,9 @@ pub struct FrameView<'a> {
     pub events: &'a [Event],
 }
 
-/// A match in progress.
+/// A match in progress. A clone plays on exactly as the original would (the same frames, events
+/// and digest), which is what a planner's rollouts stand on.
+#[derive(Clone)]
 pub struct Match {
     config: MatchConfig,
     physics: Physics,
@@ -362,6 +364,12 @@ impl Match {
             None => {}
         }
         self.fill_gaps();
+    }
+
+    /// Draws the vision noise and dropout from `seed` from here on: a copy reseeded plays on
+    /// with a future the original does not share (a planner that does not know the noise to come).
+    pub fn reseed_vision(&mut self, seed: u64) {
+        self.rng = Pcg64Mcg::seed_from_u64(seed);
     }
 
     /// A team.

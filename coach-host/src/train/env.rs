@@ -255,7 +255,9 @@ pub struct Step {
     pub info: StepInfo,
 }
 
-/// One training environment: the learner against one opponent, in one match at a time.
+/// One training environment: the learner against one opponent, in one match at a time. A clone
+/// steps on exactly as the original would, so a planner can try each formation from here.
+#[derive(Clone)]
 pub struct CoachEnv {
     config: EnvConfig,
     learner: TeamColor,
@@ -326,6 +328,11 @@ impl CoachEnv {
         if let Some(obs) = self.next_observation() {
             self.obs = obs;
         }
+    }
+
+    /// Draws the match's vision noise from `seed` from here on ([`Match::reseed_vision`]).
+    pub fn reseed_vision(&mut self, seed: u64) {
+        self.game.reseed_vision(seed);
     }
 
     /// The learner's colour this episode.

@@ -106,6 +106,30 @@ pub struct Physics {
     ball_roll: Vec2,
 }
 
+/// A copy that steps on exactly as the original does: rapier's body, collider, contact and island
+/// state is cloned, its pipelines (workspaces, not state) start afresh.
+impl Clone for Physics {
+    fn clone(&self) -> Physics {
+        let w = &self.world;
+        let world = PhysicsWorld {
+            gravity: w.gravity,
+            integration_parameters: w.integration_parameters,
+            physics_pipeline: Default::default(),
+            collision_pipeline: Default::default(),
+            islands: w.islands.clone(),
+            broad_phase: w.broad_phase.clone(),
+            narrow_phase: w.narrow_phase.clone(),
+            bodies: w.bodies.clone(),
+            colliders: w.colliders.clone(),
+            impulse_joints: w.impulse_joints.clone(),
+            multibody_joints: w.multibody_joints.clone(),
+            soft_bodies: w.soft_bodies.clone(),
+            ccd_solver: w.ccd_solver.clone(),
+        };
+        Physics { world, ..*self }
+    }
+}
+
 impl Physics {
     /// Builds the field with the ball at the centre and the robots in a neutral formation
     /// (yellow on −x facing +x, blue mirrored); callers place everything before play anyway.
