@@ -1,6 +1,6 @@
 //! Learning the coach: the training environment, one trainer per algorithm (Double DQN, DDPG),
-//! what they share (networks, replay, logs, checkpoints), and the trials that pick the network a run
-//! ships.
+//! what they share (networks, replay, logs, checkpoints), the trials that pick the network a run
+//! ships, and a rollout planner that plans the learner's formations on copies of the match.
 
 #[cfg(feature = "cli")]
 pub mod action_values;
@@ -15,6 +15,7 @@ pub mod env;
 pub mod error;
 #[cfg(feature = "cli")]
 pub mod net;
+pub mod planner;
 #[cfg(feature = "cli")]
 pub mod replay;
 #[cfg(feature = "cli")]

@@ -1,0 +1,227 @@
+//! A rollout planner: at each of the learner's decisions it tries all 27 formations on copies
+//! of the training environment and answers the one whose rollout earned the most reward.
+//!
+//! A rollout plays the formation tried for one decision interval, then lets a base policy
+//! ([`RolloutBase`]) choose for the rest of the horizon: the rollout algorithm of approximate
+//! dynamic programming (Bertsekas), which with a perfect model plays at least as well as its
+//! base, up to what the horizon sees. Where no formation earns more than the base's own choice (nothing happens within
+//! the horizon whatever is played), the planner answers the base's choice.
+//!
+//! The planner is privileged: a copy of a [`CoachEnv`] is the whole match (physics, referee, the
+//! opponent's coach, even the vision noise still to come; `Match` promises that a clone plays on
+//! exactly as the original does), so it plans with a perfect model. No deployed coach can, but it
+//! shows what the formation choice can win and it can teach a network what to choose. With
+//! [`Planner::without_foresight`] its copies draw vision noise of their own (the same for the 27
+//! tries of one decision, new at each decision), so it no longer knows the noise to come, only
+//! the physics and the opponent.
+//!
+//! Cost: 27 × horizon decision intervals a decision, spread over rayon's threads.
+
+use coach_core::formation::{FORMATION_COUNT, Formation};
+use coach_core::policy::Policy;
+use rayon::prelude::*;
+
+use super::env::CoachEnv;
+use crate::team::TeamPolicy;
+
+/// Who chooses the formation in a rollout after the one tried.
+#[derive(Clone, Debug)]
+pub enum RolloutBase {
+    /// The formation tried, for the whole horizon.
+    Hold,
+    /// A team's policy, deciding from the learner's observation as it does in a match.
+    Policy(Box<TeamPolicy>),
+}
+
+impl RolloutBase {
+    /// The base's formation for the environment's next decision; `tried` where it holds or
+    /// its policy fails.
+    fn choose(&mut self, tried: Formation, env: &CoachEnv) -> Formation {
+        match self {
+            RolloutBase::Hold => tried,
+            RolloutBase::Policy(policy) => policy.decide(env.observation()).map_or(tried, |d| d.formation),
+        }
+    }
+}
+
+/// The planner's answer for one decision.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Plan {
+    /// The formation to play.
+    pub formation: Formation,
+    /// What the base policy would have played.
+    pub base_formation: Formation,
+    /// Each formation's rollout reward, by formation index.
+    pub scores: [f32; FORMATION_COUNT],
+}
+
+/// The planner: a base policy and a horizon.
+#[derive(Clone, Debug)]
+pub struct Planner {
+    base: RolloutBase,
+    horizon: u32,
+    /// Where the copies' own vision noise comes from, and the decisions planned so far; `None`:
+    /// the copies share the match's noise.
+    noise: Option<(u64, u64)>,
+}
+
+impl Planner {
+    /// A planner whose rollouts last `horizon` decisions (at least one).
+    pub fn new(base: RolloutBase, horizon: u32) -> Planner {
+        Planner { base, horizon: horizon.max(1), noise: None }
+    }
+
+    /// The same planner whose copies do not know the vision noise to come: each decision's
+    /// copies draw theirs from `seed` and the decision's number.
+    pub fn without_foresight(self, seed: u64) -> Planner {
+        Planner { noise: Some((seed, 0)), ..self }
+    }
+
+    /// Decisions a rollout lasts.
+    pub fn horizon(&self) -> u32 {
+        self.horizon
+    }
+
+    /// Plans `env`'s next decision. Call it at every decision of a match (and [`reset`] between
+    /// matches): a base policy with a state (ball-coach's hysteresis) follows the match through it.
+    ///
+    /// [`reset`]: Planner::reset
+    pub fn plan(&mut self, env: &CoachEnv) -> Plan {
+        let base_formation = self.base.choose(Formation::BALANCED, env);
+        let noise_seed = self.noise.as_mut().map(|(seed, decisions)| {
+            *decisions += 1;
+            seed.wrapping_add(decisions.wrapping_mul(0x9e37_79b9_7f4a_7c15))
+        });
+        let mut scores = [0.0f32; FORMATION_COUNT];
+        let tried: Vec<(usize, f32)> = Formation::all()
+            .collect::<Vec<_>>()
+            .into_par_iter()
+            .map(|f| (usize::from(f.index()), self.rollout(env, f, noise_seed)))
+            .collect();
+        for (i, score) in tried {
+            scores[i] = score;
+        }
+        let mut formation = base_formation;
+        for f in Formation::all() {
+            if scores[usize::from(f.index())] > scores[usize::from(formation.index())] {
+                formation = f;
+            }
+        }
+        Plan { formation, base_formation, scores }
+    }
+
+    /// A new match: the base policy starts over.
+    pub fn reset(&mut self) {
+        if let RolloutBase::Policy(policy) = &mut self.base {
+            policy.reset();
+        }
+    }
+
+    /// The reward of playing `tried` now and the base after it, over the horizon, on a copy of
+    /// `env` (drawing its vision noise from `noise_seed`, if given).
+    fn rollout(&self, env: &CoachEnv, tried: Formation, noise_seed: Option<u64>) -> f32 {
+        let (mut env, mut base) = (env.clone(), self.base.clone());
+        if let Some(seed) = noise_seed {
+            env.reseed_vision(seed);
+        }
+        let mut step = env.step(tried);
+        let mut total = step.reward;
+        for _ in 1..self.horizon {
+            if step.truncated {
+                break;
+            }
+            let next = base.choose(tried, &env);
+            step = env.step(next);
+            total += step.reward;
+        }
+        total
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::team::TeamSpec;
+    use crate::train::env::EnvConfig;
+    use coach_core::ball_policy::BallPolicy;
+    use coach_core::policy::FixedPolicy;
+
+    fn short_env(seed: u64, opponent: &TeamSpec) -> CoachEnv {
+        timed_env(seed, opponent, 10.0)
+    }
+
+    fn timed_env(seed: u64, opponent: &TeamSpec, half_secs: f32) -> CoachEnv {
+        CoachEnv::new(EnvConfig { half_secs, ..EnvConfig::default() }, seed, opponent).0
+    }
+
+    #[test]
+    fn the_plan_is_the_best_rollout_and_its_score_is_what_playing_it_earns() {
+        let mut env = short_env(8, &TeamSpec::Fixed(Formation::OFFENSIVE));
+        for _ in 0..3 {
+            env.step(Formation::BALANCED);
+        }
+        let mut planner = Planner::new(RolloutBase::Hold, 2);
+        let plan = planner.plan(&env);
+        let best = plan.scores[usize::from(plan.formation.index())];
+        assert!(plan.scores.iter().all(|s| *s <= best));
+        assert_eq!(plan.base_formation, Formation::BALANCED, "a held base has no choice of its own");
+        let earned: f32 = (0..2).map(|_| env.step(plan.formation).reward).sum();
+        assert_eq!(earned, best, "a copy plays on as the environment does");
+    }
+
+    #[test]
+    fn without_foresight_its_copies_draw_their_own_noise() {
+        let mut env = short_env(8, &TeamSpec::Fixed(Formation::OFFENSIVE));
+        for _ in 0..3 {
+            env.step(Formation::BALANCED);
+        }
+        let seeing = Planner::new(RolloutBase::Hold, 2).plan(&env);
+        let blind = || Planner::new(RolloutBase::Hold, 2).without_foresight(7);
+        let plan = blind().plan(&env);
+        assert_eq!(plan, blind().plan(&env), "the same seed, the same plan");
+        assert_ne!(plan.scores, seeing.scores, "its copies' noise is not the match's");
+    }
+
+    #[test]
+    fn where_nothing_is_better_it_answers_the_base() {
+        let env = short_env(2, &TeamSpec::BallCoach);
+        let fixed = TeamPolicy::Fixed(FixedPolicy(Formation::HEAVILY_OFFENSIVE));
+        let mut planner = Planner::new(RolloutBase::Policy(Box::new(fixed)), 1);
+        let plan = planner.plan(&env);
+        assert_eq!(plan.base_formation, Formation::HEAVILY_OFFENSIVE);
+        let base_score = plan.scores[usize::from(Formation::HEAVILY_OFFENSIVE.index())];
+        if plan.scores.iter().all(|s| *s <= base_score) {
+            assert_eq!(plan.formation, Formation::HEAVILY_OFFENSIVE);
+        } else {
+            assert!(plan.scores[usize::from(plan.formation.index())] > base_score);
+        }
+    }
+
+    /// Goal difference of the learner over a match of two 30 s halves against ball-coach, each
+    /// decision answered by `choose`.
+    fn goal_difference(seed: u64, mut choose: impl FnMut(&CoachEnv) -> Formation) -> i32 {
+        let mut env = timed_env(seed, &TeamSpec::BallCoach, 30.0);
+        let mut difference = 0;
+        loop {
+            let step = env.step(choose(&env));
+            difference += i32::from(step.info.goals_for) - i32::from(step.info.goals_against);
+            if step.truncated {
+                return difference;
+            }
+        }
+    }
+
+    #[test]
+    fn it_outscores_its_base_against_the_same_opponent() {
+        let (mut planned, mut based) = (0, 0);
+        for seed in 0..2 {
+            let mut planner = Planner::new(RolloutBase::Policy(Box::new(TeamPolicy::Ball(Default::default()))), 2);
+            planned += goal_difference(seed, |env| planner.plan(env).formation);
+            let mut base = BallPolicy::new();
+            based += goal_difference(seed, |env| {
+                base.decide(env.observation()).map_or(Formation::BALANCED, |d| d.formation)
+            });
+        }
+        assert!(planned >= based + 4, "planner {planned:+}, its base {based:+}");
+    }
+}
