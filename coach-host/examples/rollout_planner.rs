@@ -9,14 +9,15 @@
 //!
 //! ```text
 //! cargo run --release -p coach-host --example rollout_planner -- \
-//!     [MATCHES [OPPONENT [HORIZON_DECISIONS [BASE [NOISE]]]]]
+//!     [MATCHES [OPPONENT [HORIZON_DECISIONS [BASE [NOISE [MODEL]]]]]]
 //! ```
 //!
 //! Defaults: 20 matches of 2 × 300 s against `ball-coach`, a horizon of 3 decisions (3 s), and
 //! `ball-coach` as the base. OPPONENT and BASE are teams as `coach play` names them (a BASE of
 //! `hold` keeps the formation tried for the whole horizon). A NOISE of `unknown` gives the copies
 //! vision noise of their own (`Planner::without_foresight`); by default (`known`) they share the
-//! match's. The matches play seeds 5 000 000 + i, which no training used, the planner yellow in
+//! match's. A MODEL (a team) is what the copies' opponent plays instead of OPPONENT's own policy
+//! (`Planner::assuming_opponent`: a planner that models its opponent wrongly). The matches play seeds 5 000 000 + i, which no training used, the planner yellow in
 //! even ones and blue in odd ones. The reward is the training environment's default
 //! (`EnvConfig`): ±100 a goal, −35 a penalty, −10 an attack fault and the ball's progress. Prints
 //! each match and then the planner's goals for and against a match, its wins, draws and losses,
@@ -44,8 +45,8 @@ fn play(seed: u64, opponent: &TeamSpec, planner: &mut Planner) -> (u16, u16) {
 
 fn main() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    if args.len() > 5 {
-        bail!("usage: rollout_planner [MATCHES [OPPONENT [HORIZON_DECISIONS [BASE [NOISE]]]]]");
+    if args.len() > 6 {
+        bail!("usage: rollout_planner [MATCHES [OPPONENT [HORIZON_DECISIONS [BASE [NOISE [MODEL]]]]]]");
     }
     let arg = |i: usize| args.get(i).map(String::as_str);
     let matches: u64 = arg(0).unwrap_or("20").parse().map_err(|_| anyhow::anyhow!("MATCHES is a whole number"))?;
@@ -70,6 +71,11 @@ fn main() -> Result<()> {
         "unknown" => planner.without_foresight(0x5eed),
         other => bail!("NOISE is known or unknown, not {other}"),
     };
+    let model = arg(5).unwrap_or("the opponent itself");
+    if let Some(spec) = arg(5) {
+        let spec: TeamSpec = spec.parse().map_err(|e| anyhow::anyhow!("MODEL: {e}"))?;
+        planner = planner.assuming_opponent(spec.build().coach().policy().clone());
+    }
     let mut results = Vec::new();
     for i in 0..matches {
         let started = std::time::Instant::now();
@@ -85,7 +91,7 @@ fn main() -> Result<()> {
     let count = |f: &dyn Fn(&(i32, i32)) -> bool| results.iter().filter(|r| f(r)).count();
     let (won, lost) = (count(&|r| r.0 > r.1), count(&|r| r.0 < r.1));
     println!(
-        "planner (base {base_name}, horizon {horizon} s, noise {noise}) v {opponent}, {matches} matches: {goals_for:.2} × {goals_against:.2} goals a match, won {won} drawn {} lost {lost}, W/L {}, goal difference {difference:+.2} (SE {:.2})",
+        "planner (base {base_name}, horizon {horizon} s, noise {noise}, modelling {model}) v {opponent}, {matches} matches: {goals_for:.2} × {goals_against:.2} goals a match, won {won} drawn {} lost {lost}, W/L {}, goal difference {difference:+.2} (SE {:.2})",
         count(&|r| r.0 == r.1),
         if lost == 0 { "-".to_string() } else { format!("{:.2}", won as f64 / lost as f64) },
         (variance / n).sqrt(),

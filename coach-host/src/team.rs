@@ -181,6 +181,12 @@ impl Team {
         &self.coach
     }
 
+    /// Plays `policy` from the next decision on, in place of the team's own; the coach loop (its
+    /// frame stack, formation in force and skills) carries on as it was.
+    pub fn replace_policy(&mut self, policy: TeamPolicy) {
+        *self.coach.policy_mut() = policy;
+    }
+
     /// Sets the formation a learner's next decision answers; `false` (and nothing changed) for
     /// a team that chooses its own.
     pub fn impose(&mut self, formation: Formation) -> bool {

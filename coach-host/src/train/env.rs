@@ -330,6 +330,11 @@ impl CoachEnv {
         }
     }
 
+    /// The opponent plays `policy` from its next decision on ([`Team::replace_policy`]).
+    pub fn replace_opponent_policy(&mut self, policy: crate::team::TeamPolicy) {
+        self.game.team_mut(self.learner.other()).replace_policy(policy);
+    }
+
     /// Draws the match's vision noise from `seed` from here on ([`Match::reseed_vision`]).
     pub fn reseed_vision(&mut self, seed: u64) {
         self.game.reseed_vision(seed);

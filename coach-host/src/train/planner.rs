@@ -13,7 +13,8 @@
 //! shows what the formation choice can win and it can teach a network what to choose. With
 //! [`Planner::without_foresight`] its copies draw vision noise of their own (the same for the 27
 //! tries of one decision, new at each decision), so it no longer knows the noise to come, only
-//! the physics and the opponent.
+//! the physics and the opponent. With [`Planner::assuming_opponent`] its copies replace the
+//! opponent's policy by the one given (the planner's model of the opponent, which may be wrong).
 //!
 //! Cost: 27 × horizon decision intervals a decision, spread over rayon's threads.
 
@@ -63,18 +64,26 @@ pub struct Planner {
     /// Where the copies' own vision noise comes from, and the decisions planned so far; `None`:
     /// the copies share the match's noise.
     noise: Option<(u64, u64)>,
+    /// The policy the copies' opponent plays; `None`: its own.
+    opponent: Option<Box<TeamPolicy>>,
 }
 
 impl Planner {
     /// A planner whose rollouts last `horizon` decisions (at least one).
     pub fn new(base: RolloutBase, horizon: u32) -> Planner {
-        Planner { base, horizon: horizon.max(1), noise: None }
+        Planner { base, horizon: horizon.max(1), noise: None, opponent: None }
     }
 
     /// The same planner whose copies do not know the vision noise to come: each decision's
     /// copies draw theirs from `seed` and the decision's number.
     pub fn without_foresight(self, seed: u64) -> Planner {
         Planner { noise: Some((seed, 0)), ..self }
+    }
+
+    /// The same planner whose copies' opponent plays `policy` rather than its own (a base policy
+    /// with a state starts over at every copy).
+    pub fn assuming_opponent(self, policy: TeamPolicy) -> Planner {
+        Planner { opponent: Some(Box::new(policy)), ..self }
     }
 
     /// Decisions a rollout lasts.
@@ -123,6 +132,9 @@ impl Planner {
         let (mut env, mut base) = (env.clone(), self.base.clone());
         if let Some(seed) = noise_seed {
             env.reseed_vision(seed);
+        }
+        if let Some(policy) = &self.opponent {
+            env.replace_opponent_policy(policy.as_ref().clone());
         }
         let mut step = env.step(tried);
         let mut total = step.reward;
@@ -180,6 +192,22 @@ mod tests {
         let plan = blind().plan(&env);
         assert_eq!(plan, blind().plan(&env), "the same seed, the same plan");
         assert_ne!(plan.scores, seeing.scores, "its copies' noise is not the match's");
+    }
+
+    #[test]
+    fn assuming_the_opponent_it_plans_against_that_policy() {
+        let mut env = short_env(8, &TeamSpec::Fixed(Formation::OFFENSIVE));
+        for _ in 0..3 {
+            env.step(Formation::BALANCED);
+        }
+        let plan = |mut p: Planner| p.plan(&env).scores;
+        let own = plan(Planner::new(RolloutBase::Hold, 3));
+        let same = plan(
+            Planner::new(RolloutBase::Hold, 3).assuming_opponent(TeamPolicy::Fixed(FixedPolicy(Formation::OFFENSIVE))),
+        );
+        let other = TeamPolicy::Fixed(FixedPolicy(Formation::HEAVILY_OFFENSIVE));
+        assert_eq!(own, same, "the opponent's own policy, assumed, changes nothing");
+        assert_ne!(own, plan(Planner::new(RolloutBase::Hold, 3).assuming_opponent(other)));
     }
 
     #[test]
