@@ -100,6 +100,18 @@ impl Env {
         Ok((PyArray1::from_slice(py, &step.obs), step.reward, step.truncated, info_dict(py, &step.info, learner)?))
     }
 
+    /// An independent copy of the environment as it stands: the same match at the same frame,
+    /// which steps on exactly as this one would (for planning by trying actions on copies).
+    fn copy(&self) -> Env {
+        Env {
+            config: self.config.clone(),
+            opponent: self.opponent.clone(),
+            action: self.action,
+            env: self.env.clone(),
+            seeds: self.seeds,
+        }
+    }
+
     /// The learner's colour this episode ("yellow" or "blue").
     fn learner(&self) -> PyResult<&'static str> {
         Ok(color_name(self.started()?.learner()))

@@ -137,3 +137,21 @@ def test_a_shipped_compiled_model_plays_as_the_opponent(short):
     env = gymnasium.make("CoachRL-v0", opponent=f"onnx:{blob}", **short)
     env.reset(seed=0)
     env.step(0)
+
+
+def test_a_copy_steps_on_as_the_original_and_apart_from_it():
+    env = coach_rl.CoachRLEnv(opponent="ball-coach", episode="half", half_secs=10.0)
+    env.reset(seed=3)
+    for k in range(2):
+        env.step(k)
+    twin, spare = env.copy(), env.copy()
+    played = [env.step(k) for k in (5, 9, 13)]
+    for k, (obs, reward, _, truncated, _) in zip((5, 9, 13), played):
+        twin_obs, twin_reward, _, twin_truncated, _ = twin.step(k)
+        assert np.array_equal(obs, twin_obs) and reward == twin_reward and truncated == twin_truncated
+    assert env.score() == twin.score()
+    for _ in range(3):
+        twin.step(26)
+    spare_obs, *_ = spare.step(5)
+    assert np.array_equal(spare_obs, played[0][0]), "stepping one copy leaves the others alone"
+    assert not np.array_equal(twin.step(0)[0], env.step(0)[0]), "the copies played on differently"

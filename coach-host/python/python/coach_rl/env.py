@@ -14,6 +14,7 @@ with ``vision_lead_ms`` both teams carry each frame's world that far forward bef
 ``coach run --vision-lead-ms`` does.
 """
 
+import copy
 from typing import Any, Optional
 
 import gymnasium
@@ -79,3 +80,12 @@ class CoachRLEnv(gymnasium.Env):
     def score(self):
         """The score so far: (learner, opponent)."""
         return self._native.score()
+
+    def copy(self) -> "CoachRLEnv":
+        """An independent copy as it stands: the same match at the same frame, which steps on
+        exactly as this one would, so a planner can try actions on copies. The gymnasium
+        ``np_random`` generator is copied too."""
+        twin = copy.copy(self)
+        twin._native = self._native.copy()
+        twin._np_random = copy.deepcopy(self._np_random)
+        return twin
