@@ -14,12 +14,13 @@
 //!     OUT_DIR [MATCHES [ROUNDS [HORIZON [roles|values [NOISE]]]]]
 //! ```
 //!
-//! Defaults: 20 matches a round (2 × 300 s, seeds 7 000 000 + i, opponents in turn balanced,
-//! offensive, heavily-offensive, ball-coach, position-coach), 3 rounds, a planner horizon of 3
-//! decisions with ball-coach as its base, `roles`, and a NOISE of `unknown`: the planner's copies
-//! do not know the vision noise to come (`Planner::without_foresight`), so its choices are ones
-//! a network seeing only the match could learn; `known` lets them share the match's. Writes
-//! `OUT_DIR/round-N.onnx` and prints each round's goals and agreement with the planner.
+//! Defaults: 20 matches a round (2 × 300 s; round r plays seeds 7 000 000 + 20 r + i, with
+//! MATCHES for 20, against balanced, offensive, heavily-offensive, ball-coach and
+//! position-coach in turn by seed), 3 rounds, a planner horizon of 3 decisions with ball-coach as
+//! its base, `roles`, and a NOISE of `unknown`: the planner's copies do not know the vision noise
+//! to come (`Planner::without_foresight`), so its choices are ones a network seeing only the
+//! match could learn; `known` lets them share the match's. Writes `OUT_DIR/round-N.onnx` and
+//! prints each round's goals and agreement with the planner.
 
 use anyhow::{Context, Result, bail};
 use candle_core::{DType, Device, Tensor};

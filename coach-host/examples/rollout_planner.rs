@@ -2,10 +2,10 @@
 //! ([`coach_host::train::planner`]) plays whole matches against an opponent. At each of its
 //! decisions (one a second) it tries all 27 formations on copies of the match, each for one
 //! decision interval and then BASE's choices for the rest of the horizon, and plays the one whose
-//! rollout earned the most training reward. It is privileged: its copies know the physics, the
-//! opponent's policy and even the vision noise to come. No deployed coach can plan so, but what
-//! it scores says what the formation choice is worth against an opponent, and how much room a
-//! learner has above what it learned.
+//! rollout earned the most training reward. It is privileged: its copies know the physics and,
+//! unless told otherwise (NOISE, MODEL below), the opponent's policy and the vision noise to
+//! come. No deployed coach can plan so, but what it scores says what the formation choice is
+//! worth against an opponent, and how much room a learner has above what it learned.
 //!
 //! ```text
 //! cargo run --release -p coach-host --example rollout_planner -- \

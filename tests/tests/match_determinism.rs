@@ -3,7 +3,7 @@
 //! `tests/expected/match_seed7.digest`. When physics, skills or the referee change on purpose,
 //! regenerate it with `COACH_BLESS=1 cargo test -p coach-tests --test match_determinism` and
 //! review the change in the diff. A match cloned midway plays on exactly as the original does,
-//! which the rollout planner (`coach-host/examples/rollout_planner.rs`) stands on.
+//! which the rollout planner (`coach-host/src/train/planner.rs`) stands on.
 
 use coach_core::formation::Formation;
 use coach_host::sim::game::{self, MatchConfig};

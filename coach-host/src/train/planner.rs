@@ -3,9 +3,11 @@
 //!
 //! A rollout plays the formation tried for one decision interval, then lets a base policy
 //! ([`RolloutBase`]) choose for the rest of the horizon: the rollout algorithm of approximate
-//! dynamic programming (Bertsekas), which with a perfect model plays at least as well as its
-//! base, up to what the horizon sees. Where no formation earns more than the base's own choice (nothing happens within
-//! the horizon whatever is played), the planner answers the base's choice.
+//! dynamic programming (Bertsekas), truncated. With a perfect model, each answer earns over the
+//! horizon at least the training reward the base's own choice would; that is shaped reward over
+//! a few seconds, not goals over a match, so it is no promise of a better match. Where no
+//! formation earns more than the base's choice (nothing happens within the horizon whatever is
+//! played), the planner answers the base's choice ([`best`]).
 //!
 //! The planner is privileged: a copy of a [`CoachEnv`] is the whole match (physics, referee, the
 //! opponent's coach, even the vision noise still to come; `Match` promises that a clone plays on
@@ -13,8 +15,8 @@
 //! shows what the formation choice can win and it can teach a network what to choose. With
 //! [`Planner::without_foresight`] its copies draw vision noise of their own (the same for the 27
 //! tries of one decision, new at each decision), so it no longer knows the noise to come, only
-//! the physics and the opponent. With [`Planner::assuming_opponent`] its copies replace the
-//! opponent's policy by the one given (the planner's model of the opponent, which may be wrong).
+//! the physics and the opponent. With [`Planner::assuming_opponent`] its copies' opponent plays
+//! the policy given instead of its own (the planner's model of the opponent, which may be wrong).
 //!
 //! Cost: 27 × horizon decision intervals a decision, spread over rayon's threads.
 
@@ -28,19 +30,28 @@ use crate::team::TeamPolicy;
 /// Who chooses the formation in a rollout after the one tried.
 #[derive(Clone, Debug)]
 pub enum RolloutBase {
-    /// The formation tried, for the whole horizon.
+    /// The formation in force: the one tried, for the whole horizon.
     Hold,
-    /// A team's policy, deciding from the learner's observation as it does in a match.
+    /// A team's policy, deciding from the learner's observation as it does in a match, and
+    /// starting over at each half as a team does.
     Policy(Box<TeamPolicy>),
 }
 
 impl RolloutBase {
-    /// The base's formation for the environment's next decision; `tried` where it holds or
-    /// its policy fails.
-    fn choose(&mut self, tried: Formation, env: &CoachEnv) -> Formation {
+    /// The base's formation for the environment's next decision: the formation in force where
+    /// it holds or its policy fails.
+    fn choose(&mut self, env: &CoachEnv) -> Formation {
+        let in_force = env.learner_coach().formation();
         match self {
-            RolloutBase::Hold => tried,
-            RolloutBase::Policy(policy) => policy.decide(env.observation()).map_or(tried, |d| d.formation),
+            RolloutBase::Hold => in_force,
+            RolloutBase::Policy(policy) => policy.decide(env.observation()).map_or(in_force, |d| d.formation),
+        }
+    }
+
+    /// A new match or half.
+    fn reset(&mut self) {
+        if let RolloutBase::Policy(policy) = self {
+            policy.reset();
         }
     }
 }
@@ -50,10 +61,17 @@ impl RolloutBase {
 pub struct Plan {
     /// The formation to play.
     pub formation: Formation,
-    /// What the base policy would have played.
+    /// What the base would have played.
     pub base_formation: Formation,
     /// Each formation's rollout reward, by formation index.
     pub scores: [f32; FORMATION_COUNT],
+}
+
+/// The formation with the highest score; `base` unless another scores strictly more, and of
+/// several that do, the first by index.
+pub fn best(scores: &[f32; FORMATION_COUNT], base: Formation) -> Formation {
+    let score = |f: Formation| scores[usize::from(f.index())];
+    Formation::all().fold(base, |best, f| if score(f) > score(best) { f } else { best })
 }
 
 /// The planner: a base policy and a horizon.
@@ -61,8 +79,10 @@ pub struct Plan {
 pub struct Planner {
     base: RolloutBase,
     horizon: u32,
-    /// Where the copies' own vision noise comes from, and the decisions planned so far; `None`:
-    /// the copies share the match's noise.
+    /// The half the base was last asked in, to start it over at a new one.
+    half: u8,
+    /// Where the copies' own vision noise comes from, and the decisions planned since the last
+    /// [`reset`](Planner::reset); `None`: the copies share the match's noise.
     noise: Option<(u64, u64)>,
     /// The policy the copies' opponent plays; `None`: its own.
     opponent: Option<Box<TeamPolicy>>,
@@ -71,17 +91,19 @@ pub struct Planner {
 impl Planner {
     /// A planner whose rollouts last `horizon` decisions (at least one).
     pub fn new(base: RolloutBase, horizon: u32) -> Planner {
-        Planner { base, horizon: horizon.max(1), noise: None, opponent: None }
+        Planner { base, horizon: horizon.max(1), half: 1, noise: None, opponent: None }
     }
 
-    /// The same planner whose copies do not know the vision noise to come: each decision's
-    /// copies draw theirs from `seed` and the decision's number.
+    /// The same planner whose copies do not know the vision noise to come: the copies of the
+    /// n-th decision since the last [`reset`](Planner::reset) draw theirs from `seed` and n, so
+    /// a match's plans do not depend on the matches planned before it.
     pub fn without_foresight(self, seed: u64) -> Planner {
         Planner { noise: Some((seed, 0)), ..self }
     }
 
-    /// The same planner whose copies' opponent plays `policy` rather than its own (a base policy
-    /// with a state starts over at every copy).
+    /// The same planner whose copies' opponent plays `policy` from its next decision on, rather
+    /// than its own; each copy is given `policy` as it is here (ball-coach's hysteresis starting
+    /// from balanced).
     pub fn assuming_opponent(self, policy: TeamPolicy) -> Planner {
         Planner { opponent: Some(Box::new(policy)), ..self }
     }
@@ -96,7 +118,12 @@ impl Planner {
     ///
     /// [`reset`]: Planner::reset
     pub fn plan(&mut self, env: &CoachEnv) -> Plan {
-        let base_formation = self.base.choose(Formation::BALANCED, env);
+        let half = env.game().referee().half();
+        if half != self.half {
+            self.half = half;
+            self.base.reset();
+        }
+        let base_formation = self.base.choose(env);
         let noise_seed = self.noise.as_mut().map(|(seed, decisions)| {
             *decisions += 1;
             seed.wrapping_add(decisions.wrapping_mul(0x9e37_79b9_7f4a_7c15))
@@ -110,19 +137,15 @@ impl Planner {
         for (i, score) in tried {
             scores[i] = score;
         }
-        let mut formation = base_formation;
-        for f in Formation::all() {
-            if scores[usize::from(f.index())] > scores[usize::from(formation.index())] {
-                formation = f;
-            }
-        }
-        Plan { formation, base_formation, scores }
+        Plan { formation: best(&scores, base_formation), base_formation, scores }
     }
 
-    /// A new match: the base policy starts over.
+    /// A new match: the base policy and the noise's decision count start over.
     pub fn reset(&mut self) {
-        if let RolloutBase::Policy(policy) = &mut self.base {
-            policy.reset();
+        self.base.reset();
+        self.half = 1;
+        if let Some((_, decisions)) = &mut self.noise {
+            *decisions = 0;
         }
     }
 
@@ -136,13 +159,18 @@ impl Planner {
         if let Some(policy) = &self.opponent {
             env.replace_opponent_policy(policy.as_ref().clone());
         }
+        let mut half = env.game().referee().half();
         let mut step = env.step(tried);
         let mut total = step.reward;
         for _ in 1..self.horizon {
             if step.truncated {
                 break;
             }
-            let next = base.choose(tried, &env);
+            if env.game().referee().half() != half {
+                half = env.game().referee().half();
+                base.reset();
+            }
+            let next = base.choose(&env);
             step = env.step(next);
             total += step.reward;
         }
@@ -176,7 +204,7 @@ mod tests {
         let plan = planner.plan(&env);
         let best = plan.scores[usize::from(plan.formation.index())];
         assert!(plan.scores.iter().all(|s| *s <= best));
-        assert_eq!(plan.base_formation, Formation::BALANCED, "a held base has no choice of its own");
+        assert_eq!(plan.base_formation, Formation::BALANCED, "a held base keeps the formation in force");
         let earned: f32 = (0..2).map(|_| env.step(plan.formation).reward).sum();
         assert_eq!(earned, best, "a copy plays on as the environment does");
     }
@@ -188,9 +216,13 @@ mod tests {
             env.step(Formation::BALANCED);
         }
         let seeing = Planner::new(RolloutBase::Hold, 2).plan(&env);
+        let mut reused = Planner::new(RolloutBase::Hold, 2).without_foresight(7);
+        reused.plan(&env);
+        reused.reset();
         let blind = || Planner::new(RolloutBase::Hold, 2).without_foresight(7);
         let plan = blind().plan(&env);
         assert_eq!(plan, blind().plan(&env), "the same seed, the same plan");
+        assert_eq!(plan, reused.plan(&env), "a reset planner plans as a new one");
         assert_ne!(plan.scores, seeing.scores, "its copies' noise is not the match's");
     }
 
@@ -200,29 +232,41 @@ mod tests {
         for _ in 0..3 {
             env.step(Formation::BALANCED);
         }
-        let plan = |mut p: Planner| p.plan(&env).scores;
-        let own = plan(Planner::new(RolloutBase::Hold, 3));
-        let same = plan(
+        let scores = |mut p: Planner| p.plan(&env).scores;
+        let own = scores(Planner::new(RolloutBase::Hold, 3));
+        let same = scores(
             Planner::new(RolloutBase::Hold, 3).assuming_opponent(TeamPolicy::Fixed(FixedPolicy(Formation::OFFENSIVE))),
         );
         let other = TeamPolicy::Fixed(FixedPolicy(Formation::HEAVILY_OFFENSIVE));
         assert_eq!(own, same, "the opponent's own policy, assumed, changes nothing");
-        assert_ne!(own, plan(Planner::new(RolloutBase::Hold, 3).assuming_opponent(other)));
+        assert_ne!(own, scores(Planner::new(RolloutBase::Hold, 3).assuming_opponent(other)));
     }
 
     #[test]
-    fn where_nothing_is_better_it_answers_the_base() {
-        let env = short_env(2, &TeamSpec::BallCoach);
-        let fixed = TeamPolicy::Fixed(FixedPolicy(Formation::HEAVILY_OFFENSIVE));
-        let mut planner = Planner::new(RolloutBase::Policy(Box::new(fixed)), 1);
-        let plan = planner.plan(&env);
-        assert_eq!(plan.base_formation, Formation::HEAVILY_OFFENSIVE);
-        let base_score = plan.scores[usize::from(Formation::HEAVILY_OFFENSIVE.index())];
-        if plan.scores.iter().all(|s| *s <= base_score) {
-            assert_eq!(plan.formation, Formation::HEAVILY_OFFENSIVE);
-        } else {
-            assert!(plan.scores[usize::from(plan.formation.index())] > base_score);
+    fn where_nothing_scores_more_it_answers_the_base() {
+        let base = Formation::HEAVILY_OFFENSIVE;
+        assert_eq!(best(&[0.5; FORMATION_COUNT], base), base, "all equal");
+        let mut scores = [0.0; FORMATION_COUNT];
+        for f in [Formation::BALANCED, base, Formation::OFFENSIVE] {
+            scores[usize::from(f.index())] = 2.0;
         }
+        assert_eq!(best(&scores, base), base, "the base among those tied at the top");
+        scores[usize::from(base.index())] = 1.0;
+        let first = Formation::all().find(|f| scores[usize::from(f.index())] == 2.0).unwrap();
+        assert_eq!(best(&scores, base), first, "of those above the base, the first by index");
+        scores[usize::from(Formation::OFFENSIVE.index())] = 3.0;
+        assert_eq!(best(&scores, base), Formation::OFFENSIVE, "the highest");
+    }
+
+    #[test]
+    fn a_held_base_chooses_the_formation_in_force() {
+        let mut env = short_env(2, &TeamSpec::BallCoach);
+        env.step(Formation::OFFENSIVE);
+        let plan = Planner::new(RolloutBase::Hold, 1).plan(&env);
+        assert_eq!(plan.base_formation, Formation::OFFENSIVE);
+        let fixed = TeamPolicy::Fixed(FixedPolicy(Formation::HEAVILY_OFFENSIVE));
+        let plan = Planner::new(RolloutBase::Policy(Box::new(fixed)), 1).plan(&env);
+        assert_eq!(plan.base_formation, Formation::HEAVILY_OFFENSIVE);
     }
 
     /// Goal difference of the learner over a match of two 30 s halves against ball-coach, each
