@@ -253,6 +253,17 @@ impl Match {
         m
     }
 
+    /// A match taken over in play from what anyone watching it knows: the field as `frame`
+    /// shows it ([`Physics::place_as_seen`]; the robots and ball it lacks stand where a kick-off
+    /// puts them) and `referee` ([`Referee::resumed`]). The teams start fresh, as at a kick-off,
+    /// and are shown the field through the match's vision from here.
+    pub fn resumed(config: MatchConfig, yellow: Team, blue: Team, frame: &RawFrame, referee: Referee) -> Match {
+        let mut m = Match::new(MatchConfig { referee: *referee.config(), ..config }, yellow, blue);
+        m.referee = referee;
+        m.arrange(|physics| physics.place_as_seen(frame));
+        m
+    }
+
     /// Places both teams and the ball for a restart.
     fn apply(&mut self, restart: Restart, jittered: bool) {
         let formations = self.teams.each_ref().map(|t| t.formation());
@@ -309,6 +320,11 @@ impl Match {
     /// The last vision frame (absolute frame), as it reached the teams.
     pub fn raw_frame(&self) -> &RawFrame {
         &self.last_raw
+    }
+
+    /// The simulated field as it truly is.
+    pub fn physics(&self) -> &Physics {
+        &self.physics
     }
 
     /// The referee.

@@ -33,6 +33,8 @@ use crate::sim::referee::RefereeConfig;
 use crate::team::{Team, TeamSpec};
 use coach_core::vision_lead::MAX_LEAD_US;
 
+mod rebuilt;
+
 /// How long an episode lasts.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

@@ -54,6 +54,7 @@ pub use config::PhysicsConfig;
 
 use coach_core::field::{BALL_RADIUS, ROBOT_SIZE, Vec2};
 use coach_core::robot::{RobotModel, WheelSpeeds};
+use coach_core::world::{ROBOTS_PER_TEAM, RawFrame};
 use rapier2d::prelude::{
     ActiveHooks, CoefficientCombineRule, ColliderBuilder, PhysicsWorld, Pose, RigidBodyBuilder, RigidBodyHandle, Vector,
 };
@@ -260,6 +261,46 @@ impl Physics {
         body.set_linvel(Vector::ZERO, true);
         body.set_angvel(0.0, true);
         self.wheels[i] = WheelSpeeds::STOP;
+    }
+
+    /// Puts the ball at `pos` rolling at `vel` without slipping (its spin matching its motion),
+    /// as a ball seen moving across the field most often is. Non-finite components count as 0.
+    pub fn place_rolling_ball(&mut self, pos: Vec2, vel: Vec2) {
+        self.place_ball(pos, vel);
+        self.ball_roll = from_rapier(to_rapier(vel));
+    }
+
+    /// Puts robot `i` in `state` (position, heading and both velocities), its motors still
+    /// holding their last command. Non-finite components count as 0; an index ≥ 6 is ignored.
+    pub fn move_robot(&mut self, i: usize, state: &BodyState) {
+        let Some(&handle) = self.robots.get(i) else { return };
+        let body = &mut self.world.bodies[handle];
+        body.set_enabled(true);
+        body.set_position(Pose::new(to_rapier(state.pos), finite_or(state.heading, 0.0)), true);
+        body.set_linvel(to_rapier(state.vel), true);
+        body.set_angvel(finite_or(state.omega, 0.0), true);
+    }
+
+    /// Puts the ball and every robot where `frame` shows them, at the velocities it shows: the
+    /// ball rolling ([`place_rolling_ball`](Physics::place_rolling_ball)), each robot's motors
+    /// holding their last command ([`move_robot`](Physics::move_robot)). What the frame lacks (a
+    /// missing ball, robot or id of 3 or more) stays as it is; of two robots with one id, the
+    /// later counts.
+    pub fn place_as_seen(&mut self, frame: &RawFrame) {
+        if let Some(ball) = &frame.ball {
+            self.place_rolling_ball(Vec2::new(ball.x, ball.y), Vec2::new(ball.vx, ball.vy));
+        }
+        for (first, robots) in [(0, &frame.yellow), (ROBOTS_PER_TEAM, &frame.blue)] {
+            for robot in robots.iter().filter(|r| (r.id as usize) < ROBOTS_PER_TEAM) {
+                let state = BodyState {
+                    pos: Vec2::new(robot.x, robot.y),
+                    heading: robot.orientation,
+                    vel: Vec2::new(robot.vx, robot.vy),
+                    omega: robot.vorientation,
+                };
+                self.move_robot(first + robot.id as usize, &state);
+            }
+        }
     }
 
     /// Rapier disables a body whose state became non-finite; put it back at rest instead.

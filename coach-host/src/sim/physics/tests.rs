@@ -193,6 +193,63 @@ fn a_ball_launched_without_spin_slides_to_five_sevenths_then_rolls_to_a_stop() {
     assert!((rolled - expected).abs() < 0.03, "rolled {rolled} m, constant deceleration says {expected}");
 }
 
+#[test]
+fn a_ball_placed_rolling_keeps_its_speed_but_for_the_rolling_drag() {
+    let mut p = field_with(Vec2::new(0.0, -0.4), 0.0);
+    p.place_rolling_ball(Vec2::new(-0.6, 0.2), Vec2::new(0.5, 0.0));
+    run(&mut p, [WheelSpeeds::STOP; NUM_ROBOTS], 6);
+    let drag = 6.0 * DT * PhysicsConfig::default().ball_rolling_decel;
+    let speed = p.ball().vel.x;
+    assert!((speed - (0.5 - drag)).abs() < 1e-3, "rolls at {speed}, not sliding down to 5/7 of 0.5");
+}
+
+#[test]
+fn a_robot_moved_into_motion_carries_on_under_its_motors() {
+    let start = Vec2::new(-0.3, -0.4);
+    let mut p = field_with(start, PI / 2.0);
+    run(&mut p, only_robot_0(wheels(20.0, 20.0)), 45);
+    let cruising = robot(&p, 0);
+    let mut moved = field_with(start, PI / 2.0);
+    run(&mut moved, only_robot_0(wheels(20.0, 20.0)), 1);
+    moved.move_robot(0, &cruising);
+    let placed = robot(&moved, 0);
+    let near = |a: &BodyState, b: &BodyState| {
+        (a.pos - b.pos).norm() < 1e-4 && (a.vel - b.vel).norm() < 1e-4 && (a.heading - b.heading).abs() < 1e-4
+    };
+    assert!(near(&placed, &cruising), "put where it was asked, at the speeds asked: {placed:?}");
+    assert!(cruising.vel.norm() > 0.2, "it was moving: {cruising:?}");
+    run(&mut p, only_robot_0(wheels(20.0, 20.0)), 30);
+    run(&mut moved, only_robot_0(wheels(20.0, 20.0)), 30);
+    let (a, b) = (robot(&p, 0), robot(&moved, 0));
+    assert!(near(&a, &b), "{a:?} against {b:?}");
+    moved.move_robot(0, &BodyState { pos: Vec2::new(f32::NAN, 0.1), heading: f32::INFINITY, ..cruising });
+    let placed = robot(&moved, 0);
+    assert!(placed.pos.x == 0.0 && placed.heading == 0.0 && placed.vel == cruising.vel, "{placed:?}");
+}
+
+#[test]
+fn a_field_placed_as_a_frame_shows_it_holds_what_the_frame_shows_and_keeps_what_it_lacks() {
+    use coach_core::world::{RawBall, RawFrame, RawRobot};
+    let mut p = field_with(Vec2::new(0.0, -0.4), 0.0);
+    let before = p.robots();
+    let seen = |id, x| RawRobot { id, x, y: 0.1, orientation: 0.5, vx: 0.2, vy: -0.1, vorientation: 1.0 };
+    let mut frame = RawFrame { ball: Some(RawBall { x: 0.1, y: 0.2, vx: 0.3, vy: 0.0 }), ..RawFrame::default() };
+    frame.yellow.push(seen(1, -0.2)).unwrap();
+    frame.blue.push(seen(2, 0.4)).unwrap();
+    frame.blue.push(seen(7, 0.6)).unwrap();
+    p.place_as_seen(&frame);
+    let ball = p.ball();
+    assert!((ball.pos - Vec2::new(0.1, 0.2)).norm() < 1e-6 && (ball.vel - Vec2::new(0.3, 0.0)).norm() < 1e-6);
+    for (i, x) in [(1, -0.2), (5, 0.4)] {
+        let r = robot(&p, i);
+        assert!((r.pos - Vec2::new(x, 0.1)).norm() < 1e-6, "robot {i} at {r:?}");
+        assert!((r.heading - 0.5).abs() < 1e-5 && (r.vel - Vec2::new(0.2, -0.1)).norm() < 1e-6 && r.omega == 1.0);
+    }
+    for i in [0, 2, 3, 4] {
+        assert_eq!(robot(&p, i), before[i], "robot {i} is not in the frame");
+    }
+}
+
 /// Whether every corner of robot `r` is on the field or in a goal, within 3 mm.
 fn inside_field(r: &BodyState) -> bool {
     let tol = 0.003;

@@ -154,6 +154,27 @@ impl Referee {
         referee
     }
 
+    /// A referee taking over a match in play from what anyone watching it knows: `frames` frames
+    /// of play gone (which sets the clock; the half is the one they fall in), yellow defending
+    /// `yellow_side`, and `goals` scored by yellow and blue. The foul timers, the counts of
+    /// penalties and faults and the log start empty, as if play had just restarted.
+    pub fn resumed(config: RefereeConfig, frames: u64, yellow_side: Side, goals: [u16; 2]) -> Referee {
+        let mut referee = Referee::new(config);
+        let per_half = referee.frames_per_half();
+        referee.frames = frames.min(2 * per_half - 1);
+        referee.time = (referee.frames as f64 * f64::from(config.frame_dt)) as f32;
+        referee.half = if referee.frames >= per_half { 2 } else { 1 };
+        referee.yellow_side = yellow_side;
+        referee.goals = goals;
+        referee.events.clear();
+        referee
+    }
+
+    /// Frames of play so far.
+    pub fn frames(&self) -> u64 {
+        self.frames
+    }
+
     fn log(&mut self, kind: EventKind) {
         self.events.push(Event { time: self.time, kind });
     }

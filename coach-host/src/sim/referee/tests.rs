@@ -174,3 +174,22 @@ fn the_stuck_count_restarts_when_the_ball_crosses_an_area_edge() {
     s.ball = Vec2::new(0.62, 0.3);
     assert_eq!(hold(&mut r, &s, 240).0, None, "4 s outside then 4 s inside is no stuck ball");
 }
+
+#[test]
+fn a_resumed_referee_keeps_the_clock_score_and_sides_it_was_given_and_nothing_else() {
+    let per_half = Referee::new(config()).frames_per_half();
+    let mut r = Referee::resumed(config(), per_half - 2, Side::Right, [2, 1]);
+    assert_eq!((r.half(), r.frames(), r.side(TeamColor::Yellow)), (1, per_half - 2, Side::Right));
+    assert!((r.time() - (per_half - 2) as f32 / 60.0).abs() < 1e-4 && r.events().is_empty());
+    assert_eq!((r.goals(TeamColor::Yellow), r.goals(TeamColor::Blue), r.penalties(TeamColor::Blue)), (2, 1, 0));
+    let play = snapshot(Vec2::new(0.0, 0.2));
+    assert_eq!(r.observe(&play), None);
+    let restart = r.observe(&play);
+    assert_eq!(restart, Some(Restart { kicker: Some(TeamColor::Blue), situation: Situation::KickOff }));
+    assert_eq!((r.half(), r.side(TeamColor::Yellow)), (2, Side::Left), "half time on the clock given, sides swapped");
+    r.observe(&snapshot(Vec2::new(0.70, 0.0)));
+    r.observe(&snapshot(Vec2::new(0.80, 0.0)));
+    assert_eq!(r.goals(TeamColor::Yellow), 3, "yellow, now defending the left, scores into the right goal");
+    let late = Referee::resumed(config(), 10 * per_half, Side::Left, [0, 0]);
+    assert_eq!((late.half(), late.frames(), late.finished()), (2, 2 * per_half - 1, false));
+}
