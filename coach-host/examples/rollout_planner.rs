@@ -9,16 +9,23 @@
 //!
 //! ```text
 //! cargo run --release -p coach-host --example rollout_planner -- \
-//!     [MATCHES [OPPONENT [HORIZON_DECISIONS [BASE [NOISE [MODEL]]]]]]
+//!     [MATCHES [OPPONENT [HORIZON_DECISIONS [BASE [NOISE [MODEL [LATENCY_FRAMES]]]]]]]
 //! ```
 //!
 //! Defaults: 20 matches of 2 × 300 s against `ball-coach`, a horizon of 3 decisions (3 s), and
 //! `ball-coach` as the base. OPPONENT and BASE are teams as `coach play` names them (a BASE of
 //! `hold` keeps the formation tried for the whole horizon). A NOISE of `unknown` gives the copies
 //! vision noise of their own (`Planner::without_foresight`); by default (`known`) they share the
-//! match's. A MODEL (a team) is what the copies' opponent plays instead of OPPONENT's own policy
-//! (`Planner::assuming_opponent`: a planner that models its opponent wrongly). The matches play seeds 5 000 000 + i, which no training used, the planner yellow in
-//! even ones and blue in odd ones. The reward is the training environment's default
+//! match's. A NOISE of `vision` does the same and also starts the copies from the field as the
+//! planner's last vision frame shows it (`Planner::seeing_only_vision`); one of `rebuilt` rebuilds
+//! them at each decision from what the planner's coach knows, its vision frame, the clock, sides
+//! and score (`Planner::rebuilding`), and nothing else of the match. A MODEL (a team; `self` for
+//! OPPONENT itself) is what the copies' opponent plays instead of OPPONENT's own policy
+//! (`Planner::assuming_opponent`: a planner that models its opponent wrongly; with `rebuilt`, the
+//! opponent the copies are rebuilt around, OPPONENT itself by default). LATENCY_FRAMES
+//! (default 0) delays both teams' vision, as `--vision-latency-frames` does in `coach play`. The
+//! matches play seeds 5 000 000 + i, which no training used, the planner yellow in even ones and
+//! blue in odd ones. The reward is the training environment's default
 //! (`EnvConfig`): ±100 a goal, −35 a penalty, −10 an attack fault and the ball's progress. Prints
 //! each match and then the planner's goals for and against a match, its wins, draws and losses,
 //! the win/loss ratio and the mean goal difference with its standard error.
@@ -29,8 +36,8 @@ use coach_host::train::env::{CoachEnv, EnvConfig};
 use coach_host::train::planner::{Planner, RolloutBase};
 
 /// One match: the planner's goals for and against.
-fn play(seed: u64, opponent: &TeamSpec, planner: &mut Planner) -> (u16, u16) {
-    let (mut env, _) = CoachEnv::new(EnvConfig::default(), seed, opponent);
+fn play(config: &EnvConfig, seed: u64, opponent: &TeamSpec, planner: &mut Planner) -> (u16, u16) {
+    let (mut env, _) = CoachEnv::new(config.clone(), seed, opponent);
     planner.reset();
     let (mut goals_for, mut goals_against) = (0, 0);
     loop {
@@ -45,8 +52,10 @@ fn play(seed: u64, opponent: &TeamSpec, planner: &mut Planner) -> (u16, u16) {
 
 fn main() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    if args.len() > 6 {
-        bail!("usage: rollout_planner [MATCHES [OPPONENT [HORIZON_DECISIONS [BASE [NOISE [MODEL]]]]]]");
+    if args.len() > 7 {
+        bail!(
+            "usage: rollout_planner [MATCHES [OPPONENT [HORIZON_DECISIONS [BASE [NOISE [MODEL [LATENCY_FRAMES]]]]]]]"
+        );
     }
     let arg = |i: usize| args.get(i).map(String::as_str);
     let matches: u64 = arg(0).unwrap_or("20").parse().map_err(|_| anyhow::anyhow!("MATCHES is a whole number"))?;
@@ -69,17 +78,26 @@ fn main() -> Result<()> {
     let mut planner = match noise {
         "known" => planner,
         "unknown" => planner.without_foresight(0x5eed),
-        other => bail!("NOISE is known or unknown, not {other}"),
+        "vision" => planner.without_foresight(0x5eed).seeing_only_vision(),
+        "rebuilt" => planner,
+        other => bail!("NOISE is known, unknown, vision or rebuilt, not {other}"),
     };
-    let model = arg(5).unwrap_or("the opponent itself");
-    if let Some(spec) = arg(5) {
-        let spec: TeamSpec = spec.parse().map_err(|e| anyhow::anyhow!("MODEL: {e}"))?;
+    let model = arg(5).filter(|m| *m != "self").unwrap_or("the opponent itself");
+    let model_spec: Option<TeamSpec> =
+        arg(5).filter(|m| *m != "self").map(str::parse).transpose().map_err(|e| anyhow::anyhow!("MODEL: {e}"))?;
+    if noise == "rebuilt" {
+        planner = planner.rebuilding(model_spec.as_ref().unwrap_or(&opponent).build(), 0x5eed);
+    } else if let Some(spec) = &model_spec {
         planner = planner.assuming_opponent(spec.build().coach().policy().clone());
     }
+    let latency: u32 =
+        arg(6).unwrap_or("0").parse().map_err(|_| anyhow::anyhow!("LATENCY_FRAMES is a whole number"))?;
+    let config = EnvConfig { vision_latency_frames: latency, ..EnvConfig::default() };
+    config.check_playable().map_err(|e| anyhow::anyhow!("LATENCY_FRAMES: {e}"))?;
     let mut results = Vec::new();
     for i in 0..matches {
         let started = std::time::Instant::now();
-        let (goals_for, goals_against) = play(5_000_000 + i, &opponent, &mut planner);
+        let (goals_for, goals_against) = play(&config, 5_000_000 + i, &opponent, &mut planner);
         eprintln!("match {i}: {goals_for} × {goals_against} ({:.0} s)", started.elapsed().as_secs_f64());
         results.push((i32::from(goals_for), i32::from(goals_against)));
     }
@@ -91,7 +109,7 @@ fn main() -> Result<()> {
     let count = |f: &dyn Fn(&(i32, i32)) -> bool| results.iter().filter(|r| f(r)).count();
     let (won, lost) = (count(&|r| r.0 > r.1), count(&|r| r.0 < r.1));
     println!(
-        "planner (base {base_name}, horizon {horizon} s, noise {noise}, modelling {model}) v {opponent}, {matches} matches: {goals_for:.2} × {goals_against:.2} goals a match, won {won} drawn {} lost {lost}, W/L {}, goal difference {difference:+.2} (SE {:.2})",
+        "planner (base {base_name}, horizon {horizon} s, noise {noise}, modelling {model}, latency {latency} frames) v {opponent}, {matches} matches: {goals_for:.2} × {goals_against:.2} goals a match, won {won} drawn {} lost {lost}, W/L {}, goal difference {difference:+.2} (SE {:.2})",
         count(&|r| r.0 == r.1),
         if lost == 0 { "-".to_string() } else { format!("{:.2}", won as f64 / lost as f64) },
         (variance / n).sqrt(),

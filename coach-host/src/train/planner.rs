@@ -17,6 +17,11 @@
 //! tries of one decision, new at each decision), so it no longer knows the noise to come, only
 //! the physics and the opponent. With [`Planner::assuming_opponent`] its copies' opponent plays
 //! the policy given instead of its own (the planner's model of the opponent, which may be wrong).
+//! With [`Planner::seeing_only_vision`] its copies start from the field as the learner's last
+//! vision frame shows it (noise and latency included) rather than as it truly is. With
+//! [`Planner::rebuilding`] they know no more of the match than the learner's coach does
+//! ([`CoachEnv::rebuilt`]): what it sees, the clock, sides and score, and a guess at the
+//! opponent; that is the model a deployed planner could build.
 //!
 //! Cost: 27 × horizon decision intervals a decision, spread over rayon's threads.
 
@@ -25,7 +30,7 @@ use coach_core::policy::Policy;
 use rayon::prelude::*;
 
 use super::env::CoachEnv;
-use crate::team::TeamPolicy;
+use crate::team::{Team, TeamPolicy};
 
 /// Who chooses the formation in a rollout after the one tried.
 #[derive(Clone, Debug)]
@@ -86,12 +91,24 @@ pub struct Planner {
     noise: Option<(u64, u64)>,
     /// The policy the copies' opponent plays; `None`: its own.
     opponent: Option<Box<TeamPolicy>>,
+    /// Whether the copies start from the field as vision shows it.
+    from_vision: bool,
+    /// The opponent the copies are rebuilt around; `None`: they copy the match.
+    rebuilding: Option<Box<Team>>,
 }
 
 impl Planner {
     /// A planner whose rollouts last `horizon` decisions (at least one).
     pub fn new(base: RolloutBase, horizon: u32) -> Planner {
-        Planner { base, horizon: horizon.max(1), half: 1, noise: None, opponent: None }
+        Planner {
+            base,
+            horizon: horizon.max(1),
+            half: 1,
+            noise: None,
+            opponent: None,
+            from_vision: false,
+            rebuilding: None,
+        }
     }
 
     /// The same planner whose copies do not know the vision noise to come: the copies of the
@@ -106,6 +123,30 @@ impl Planner {
     /// from balanced).
     pub fn assuming_opponent(self, policy: TeamPolicy) -> Planner {
         Planner { opponent: Some(Box::new(policy)), ..self }
+    }
+
+    /// The same planner whose copies start from what the learner's team sees, not from the true
+    /// field: the ball and every robot put where the team's last vision frame shows them, at the
+    /// velocities it shows, the ball rolling ([`Physics::place_as_seen`]). Objects the frame lacks
+    /// stay where they truly are, and the rest of the match (the referee's timers, the coaches'
+    /// memories, the motors' last commands) is still copied, so this takes away the true
+    /// positions and velocities only.
+    ///
+    /// [`Physics::place_as_seen`]: crate::sim::physics::Physics::place_as_seen
+    pub fn seeing_only_vision(self) -> Planner {
+        Planner { from_vision: true, ..self }
+    }
+
+    /// The same planner whose copies know only what the learner's coach knows: at each decision
+    /// they are rebuilt ([`CoachEnv::rebuilt`]) from its last vision frame, the clock, sides and
+    /// score, with `opponent` (a team before its match) as the opponent, and draw their vision
+    /// noise as [`without_foresight`](Planner::without_foresight) with `seed` does. Nothing else
+    /// of the match reaches them: not the true field, the referee's timers, the coaches'
+    /// memories, the motors' commands or the ball's spin. It takes the place of
+    /// [`assuming_opponent`](Planner::assuming_opponent) and
+    /// [`seeing_only_vision`](Planner::seeing_only_vision).
+    pub fn rebuilding(self, opponent: Team, seed: u64) -> Planner {
+        Planner { rebuilding: Some(Box::new(opponent)), ..self.without_foresight(seed) }
     }
 
     /// Decisions a rollout lasts.
@@ -128,11 +169,12 @@ impl Planner {
             *decisions += 1;
             seed.wrapping_add(decisions.wrapping_mul(0x9e37_79b9_7f4a_7c15))
         });
+        let model = self.model(env, noise_seed);
         let mut scores = [0.0f32; FORMATION_COUNT];
         let tried: Vec<(usize, f32)> = Formation::all()
             .collect::<Vec<_>>()
             .into_par_iter()
-            .map(|f| (usize::from(f.index()), self.rollout(env, f, noise_seed)))
+            .map(|f| (usize::from(f.index()), self.rollout(&model, f)))
             .collect();
         for (i, score) in tried {
             scores[i] = score;
@@ -150,15 +192,9 @@ impl Planner {
     }
 
     /// The reward of playing `tried` now and the base after it, over the horizon, on a copy of
-    /// `env` (drawing its vision noise from `noise_seed`, if given).
-    fn rollout(&self, env: &CoachEnv, tried: Formation, noise_seed: Option<u64>) -> f32 {
-        let (mut env, mut base) = (env.clone(), self.base.clone());
-        if let Some(seed) = noise_seed {
-            env.reseed_vision(seed);
-        }
-        if let Some(policy) = &self.opponent {
-            env.replace_opponent_policy(policy.as_ref().clone());
-        }
+    /// `model`.
+    fn rollout(&self, model: &CoachEnv, tried: Formation) -> f32 {
+        let (mut env, mut base) = (model.clone(), self.base.clone());
         let mut half = env.game().referee().half();
         let mut step = env.step(tried);
         let mut total = step.reward;
@@ -176,6 +212,26 @@ impl Planner {
         }
         total
     }
+
+    /// The match as this planner models it, for the rollouts to copy: `env` itself, or what it
+    /// knows of `env`, drawing its vision noise from `noise_seed` if given.
+    fn model(&self, env: &CoachEnv, noise_seed: Option<u64>) -> CoachEnv {
+        if let (Some(opponent), Some(seed)) = (&self.rebuilding, noise_seed) {
+            return env.rebuilt(opponent, seed);
+        }
+        let mut env = env.clone();
+        if let Some(seed) = noise_seed {
+            env.reseed_vision(seed);
+        }
+        if let Some(policy) = &self.opponent {
+            env.replace_opponent_policy(policy.as_ref().clone());
+        }
+        if self.from_vision {
+            let seen = env.game().raw_frame().clone();
+            env.arrange(|physics| physics.place_as_seen(&seen));
+        }
+        env
+    }
 }
 
 #[cfg(test)]
@@ -184,7 +240,9 @@ mod tests {
     use crate::team::TeamSpec;
     use crate::train::env::EnvConfig;
     use coach_core::ball_policy::BallPolicy;
+    use coach_core::field::Vec2;
     use coach_core::policy::FixedPolicy;
+    use coach_core::world::ROBOTS_PER_TEAM;
 
     fn short_env(seed: u64, opponent: &TeamSpec) -> CoachEnv {
         timed_env(seed, opponent, 10.0)
@@ -240,6 +298,61 @@ mod tests {
         let other = TeamPolicy::Fixed(FixedPolicy(Formation::HEAVILY_OFFENSIVE));
         assert_eq!(own, same, "the opponent's own policy, assumed, changes nothing");
         assert_ne!(own, scores(Planner::new(RolloutBase::Hold, 3).assuming_opponent(other)));
+    }
+
+    #[test]
+    fn seeing_only_vision_it_plans_from_the_noisy_field() {
+        let mut env = short_env(8, &TeamSpec::Fixed(Formation::OFFENSIVE));
+        for _ in 0..3 {
+            env.step(Formation::BALANCED);
+        }
+        let blind = || Planner::new(RolloutBase::Hold, 2).without_foresight(7);
+        let truth = blind().plan(&env);
+        let seen = blind().seeing_only_vision().plan(&env);
+        assert_eq!(seen, blind().seeing_only_vision().plan(&env), "the same seed, the same plan");
+        assert_ne!(seen.scores, truth.scores, "vision's 2 mm of noise moves its rollouts");
+    }
+
+    #[test]
+    fn seeing_only_vision_its_copies_start_where_the_late_frame_shows_the_field() {
+        let config = EnvConfig { half_secs: 10.0, vision_latency_frames: 6, ..EnvConfig::default() };
+        let (mut env, _) = CoachEnv::new(config, 3, &TeamSpec::BallCoach);
+        for _ in 0..3 {
+            env.step(Formation::OFFENSIVE);
+        }
+        let planner = Planner::new(RolloutBase::Hold, 1).seeing_only_vision();
+        let copy = planner.model(&env, Some(1));
+        let seen = env.game().raw_frame().clone();
+        let ball = seen.ball.expect("no dropout");
+        let placed = copy.game().physics().ball();
+        assert!((placed.pos - Vec2::new(ball.x, ball.y)).norm() < 1e-6, "{placed:?} for {ball:?}");
+        assert!((placed.vel - Vec2::new(ball.vx, ball.vy)).norm() < 1e-6);
+        for robot in &seen.blue {
+            let placed = copy.game().physics().robot(ROBOTS_PER_TEAM + robot.id as usize).unwrap();
+            assert!((placed.pos - Vec2::new(robot.x, robot.y)).norm() < 1e-6, "{placed:?} for {robot:?}");
+        }
+        let moved = |physics: &crate::sim::physics::Physics| physics.robots().map(|r| r.pos);
+        let truth = moved(env.game().physics());
+        assert_ne!(moved(copy.game().physics()), truth, "the robots moved on in six frames");
+        let unchanged = Planner::new(RolloutBase::Hold, 1).model(&env, Some(1));
+        assert_eq!(moved(unchanged.game().physics()), truth, "the others copy the true field");
+    }
+
+    #[test]
+    fn rebuilding_its_copies_know_only_what_the_learner_knows() {
+        let mut env = short_env(8, &TeamSpec::Fixed(Formation::OFFENSIVE));
+        for _ in 0..3 {
+            env.step(Formation::BALANCED);
+        }
+        let rebuilding = |spec: TeamSpec| Planner::new(RolloutBase::Hold, 3).rebuilding(spec.build(), 7);
+        let plan = rebuilding(TeamSpec::Fixed(Formation::OFFENSIVE)).plan(&env);
+        assert_eq!(plan, rebuilding(TeamSpec::Fixed(Formation::OFFENSIVE)).plan(&env), "the same seed, the same plan");
+        let model = rebuilding(TeamSpec::Fixed(Formation::OFFENSIVE)).model(&env, Some(3));
+        assert!(model.game().referee().events().is_empty(), "a model rebuilt, not a copy");
+        let other = rebuilding(TeamSpec::Fixed(Formation::HEAVILY_OFFENSIVE)).plan(&env);
+        assert_ne!(plan.scores, other.scores, "the opponent guessed is the one its copies play: {:?}", plan.scores);
+        let seen = Planner::new(RolloutBase::Hold, 3).without_foresight(7).seeing_only_vision().plan(&env);
+        assert_ne!(plan.scores, seen.scores, "the hidden state is gone too");
     }
 
     #[test]
