@@ -267,6 +267,36 @@ impl World {
         })
     }
 
+    /// The frame a camera would give of this world, seen by `team` defending `side`: the
+    /// inverse of [`World::from_raw`] for what it accepts, every seen robot under its id and
+    /// the unseen ones left out.
+    pub fn to_raw(&self, team: TeamColor, side: Side) -> RawFrame {
+        let (ball_pos, ball_vel) = (side.to_absolute(self.ball.pos), side.to_absolute(self.ball.vel));
+        let ball = RawBall { x: ball_pos.x, y: ball_pos.y, vx: ball_vel.x, vy: ball_vel.y };
+        let mut raw = RawFrame { ball: Some(ball), ..RawFrame::default() };
+        for (is_ours, id, robot) in self.seen_robots() {
+            let (pos, vel, heading) =
+                (side.to_absolute(robot.pos), side.to_absolute(robot.vel), side.to_absolute(robot.heading));
+            let raw_robot = RawRobot {
+                id: id as u32,
+                x: pos.x,
+                y: pos.y,
+                orientation: libm::atan2f(heading.y, heading.x),
+                vx: vel.x,
+                vy: vel.y,
+                vorientation: robot.omega,
+            };
+            let color = if is_ours { team } else { team.other() };
+            let robots = match color {
+                TeamColor::Yellow => &mut raw.yellow,
+                TeamColor::Blue => &mut raw.blue,
+            };
+            // At most three robots a team, in lists of MAX_RAW_ROBOTS.
+            let _ = robots.push(raw_robot);
+        }
+        raw
+    }
+
     /// The same world seen by the other team: frame turned by π, teams swapped.
     pub fn for_opponent(&self) -> World {
         let turn =
@@ -343,6 +373,29 @@ mod tests {
         let mut raw = frame();
         raw.yellow[0].vx = 50.0;
         assert!(matches!(World::from_raw(&raw, TeamColor::Yellow, Side::Left), Err(WorldError::ImplausibleSpeed(_))));
+    }
+
+    #[test]
+    fn a_world_turned_back_into_a_frame_reads_as_the_same_world() {
+        let mut raw = frame();
+        raw.blue.remove(1);
+        for (team, side) in
+            [(TeamColor::Yellow, Side::Left), (TeamColor::Blue, Side::Left), (TeamColor::Blue, Side::Right)]
+        {
+            let world = World::from_raw(&raw, team, side).unwrap();
+            let back = world.to_raw(team, side);
+            assert_eq!((back.yellow.len(), back.blue.len()), (3, 2), "the unseen robot left out");
+            let again = World::from_raw(&back, team, side).unwrap();
+            assert!((again.ball.pos - world.ball.pos).norm() < 1e-6 && again.ball.vel == world.ball.vel);
+            for (a, b) in again.ours.iter().chain(&again.theirs).zip(world.ours.iter().chain(&world.theirs)) {
+                match (a, b) {
+                    (Some(a), Some(b)) => {
+                        assert!((a.pos - b.pos).norm() < 1e-6 && (a.heading - b.heading).norm() < 1e-5)
+                    }
+                    (a, b) => assert_eq!(a.is_none(), b.is_none()),
+                }
+            }
+        }
     }
 
     #[test]
