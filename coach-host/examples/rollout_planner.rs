@@ -9,7 +9,7 @@
 //!
 //! ```text
 //! cargo run --release -p coach-host --example rollout_planner -- \
-//!     [MATCHES [OPPONENT [HORIZON_DECISIONS [BASE [NOISE [MODEL [LATENCY_FRAMES]]]]]]]
+//!     [MATCHES [OPPONENT [HORIZON_DECISIONS [BASE [NOISE [MODEL [LATENCY_FRAMES [LEAD_MS]]]]]]]]
 //! ```
 //!
 //! Defaults: 20 matches of 2 × 300 s against `ball-coach`, a horizon of 3 decisions (3 s), and
@@ -23,7 +23,8 @@
 //! OPPONENT itself) is what the copies' opponent plays instead of OPPONENT's own policy
 //! (`Planner::assuming_opponent`: a planner that models its opponent wrongly; with `rebuilt`, the
 //! opponent the copies are rebuilt around, OPPONENT itself by default). LATENCY_FRAMES
-//! (default 0) delays both teams' vision, as `--vision-latency-frames` does in `coach play`. The
+//! (default 0) delays both teams' vision, as `--vision-latency-frames` does in `coach play`; a
+//! `rebuilt` planner carries its frame LEAD_MS forward (default 0; `Planner::leading_vision`). The
 //! matches play seeds 5 000 000 + i, which no training used, the planner yellow in even ones and
 //! blue in odd ones. The reward is the training environment's default
 //! (`EnvConfig`): ±100 a goal, −35 a penalty, −10 an attack fault and the ball's progress. Prints
@@ -52,9 +53,9 @@ fn play(config: &EnvConfig, seed: u64, opponent: &TeamSpec, planner: &mut Planne
 
 fn main() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    if args.len() > 7 {
+    if args.len() > 8 {
         bail!(
-            "usage: rollout_planner [MATCHES [OPPONENT [HORIZON_DECISIONS [BASE [NOISE [MODEL [LATENCY_FRAMES]]]]]]]"
+            "usage: rollout_planner [MATCHES [OPPONENT [HORIZON_DECISIONS [BASE [NOISE [MODEL [LATENCY_FRAMES [LEAD_MS]]]]]]]]"
         );
     }
     let arg = |i: usize| args.get(i).map(String::as_str);
@@ -82,18 +83,24 @@ fn main() -> Result<()> {
         "rebuilt" => planner,
         other => bail!("NOISE is known, unknown, vision or rebuilt, not {other}"),
     };
-    let model = arg(5).filter(|m| *m != "self").unwrap_or("the opponent itself");
-    let model_spec: Option<TeamSpec> =
-        arg(5).filter(|m| *m != "self").map(str::parse).transpose().map_err(|e| anyhow::anyhow!("MODEL: {e}"))?;
-    if noise == "rebuilt" {
-        planner = planner.rebuilding(model_spec.as_ref().unwrap_or(&opponent).build(), 0x5eed);
-    } else if let Some(spec) = &model_spec {
-        planner = planner.assuming_opponent(spec.build().coach().policy().clone());
-    }
     let latency: u32 =
         arg(6).unwrap_or("0").parse().map_err(|_| anyhow::anyhow!("LATENCY_FRAMES is a whole number"))?;
     let config = EnvConfig { vision_latency_frames: latency, ..EnvConfig::default() };
     config.check_playable().map_err(|e| anyhow::anyhow!("LATENCY_FRAMES: {e}"))?;
+    let model = arg(5).filter(|m| *m != "self").unwrap_or("the opponent itself");
+    let model_spec: Option<TeamSpec> =
+        arg(5).filter(|m| *m != "self").map(str::parse).transpose().map_err(|e| anyhow::anyhow!("MODEL: {e}"))?;
+    let mut lead_us = 0;
+    if noise == "rebuilt" {
+        let lead_ms: f64 = arg(7).unwrap_or("0").parse().map_err(|_| anyhow::anyhow!("LEAD_MS is a number"))?;
+        if !(0.0..=200.0).contains(&lead_ms) {
+            bail!("LEAD_MS is between 0 and 200");
+        }
+        lead_us = (lead_ms * 1000.0).round() as u64;
+        planner = planner.rebuilding(model_spec.as_ref().unwrap_or(&opponent).build(), 0x5eed).leading_vision(lead_us);
+    } else if let Some(spec) = &model_spec {
+        planner = planner.assuming_opponent(spec.build().coach().policy().clone());
+    }
     let mut results = Vec::new();
     for i in 0..matches {
         let started = std::time::Instant::now();
@@ -109,7 +116,7 @@ fn main() -> Result<()> {
     let count = |f: &dyn Fn(&(i32, i32)) -> bool| results.iter().filter(|r| f(r)).count();
     let (won, lost) = (count(&|r| r.0 > r.1), count(&|r| r.0 < r.1));
     println!(
-        "planner (base {base_name}, horizon {horizon} s, noise {noise}, modelling {model}, latency {latency} frames) v {opponent}, {matches} matches: {goals_for:.2} × {goals_against:.2} goals a match, won {won} drawn {} lost {lost}, W/L {}, goal difference {difference:+.2} (SE {:.2})",
+        "planner (base {base_name}, horizon {horizon} s, noise {noise}, modelling {model}, latency {latency} frames, lead {lead_us} µs) v {opponent}, {matches} matches: {goals_for:.2} × {goals_against:.2} goals a match, won {won} drawn {} lost {lost}, W/L {}, goal difference {difference:+.2} (SE {:.2})",
         count(&|r| r.0 == r.1),
         if lost == 0 { "-".to_string() } else { format!("{:.2}", won as f64 / lost as f64) },
         (variance / n).sqrt(),

@@ -95,6 +95,8 @@ pub struct Planner {
     from_vision: bool,
     /// The opponent the copies are rebuilt around; `None`: they copy the match.
     rebuilding: Option<Box<Team>>,
+    /// How far a rebuilt copy's frame is carried forward, microseconds.
+    lead_us: u64,
 }
 
 impl Planner {
@@ -108,6 +110,7 @@ impl Planner {
             opponent: None,
             from_vision: false,
             rebuilding: None,
+            lead_us: 0,
         }
     }
 
@@ -147,6 +150,12 @@ impl Planner {
     /// [`seeing_only_vision`](Planner::seeing_only_vision).
     pub fn rebuilding(self, opponent: Team, seed: u64) -> Planner {
         Planner { rebuilding: Some(Box::new(opponent)), ..self.without_foresight(seed) }
+    }
+
+    /// The same planner whose rebuilt copies ([`rebuilding`](Planner::rebuilding)) start from
+    /// the vision frame carried `lead_us` forward, for vision known to arrive that late.
+    pub fn leading_vision(self, lead_us: u64) -> Planner {
+        Planner { lead_us, ..self }
     }
 
     /// Decisions a rollout lasts.
@@ -217,7 +226,7 @@ impl Planner {
     /// knows of `env`, drawing its vision noise from `noise_seed` if given.
     fn model(&self, env: &CoachEnv, noise_seed: Option<u64>) -> CoachEnv {
         if let (Some(opponent), Some(seed)) = (&self.rebuilding, noise_seed) {
-            return env.rebuilt(opponent, seed);
+            return env.rebuilt(opponent, seed, self.lead_us);
         }
         let mut env = env.clone();
         if let Some(seed) = noise_seed {
