@@ -71,7 +71,7 @@ struct ReplayCli {
 #[derive(Debug, clap::Args)]
 struct PlayArgs {
     /// The yellow team: balanced, offensive, heavily-offensive, ball-coach, position-coach,
-    /// formation:XYZ or onnx:PATH [default: the shipped DDPG model, onnx:models/ddpg.onnx; ball-coach without it].
+    /// formation:XYZ, onnx:PATH or planner[:TEAM] [default: the shipped DDPG model, onnx:models/ddpg.onnx; ball-coach without it].
     #[arg(long)]
     yellow: Option<TeamSpec>,
     /// The blue team (same choices) [default: ball-coach; balanced without the shipped model].

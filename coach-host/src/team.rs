@@ -12,8 +12,10 @@
 //! `heavily-offensive` (AAA), `formation:XYZ` with letters A, D, G, `ball-coach` (coach-core's
 //! [`BallPolicy`], the formation from where the ball is, as a LARC team's coach does),
 //! `position-coach` (coach-core's [`PositionPolicy`], the roles from where the robots are: keeper
-//! nearest the goal, attacker nearest the ball), or `onnx:PATH`, a learned policy (loaded and checked when the name is parsed, so a bad file is
-//! refused before any match starts).
+//! nearest the goal, attacker nearest the ball), `onnx:PATH`, a learned policy (loaded and checked when the name is parsed, so a bad file is
+//! refused before any match starts), or `planner[:SPEC]`, a team whose formations a
+//! [`FormationPlanner`] chooses (the rollout planner on matches rebuilt from its world, with SPEC,
+//! ball-coach by default, as its guess of the opponent; [`crate::train::team_planner`]).
 //!
 //! ```
 //! use coach_core::formation::Formation;
@@ -114,12 +116,34 @@ impl Policy for TeamPolicy {
     }
 }
 
+/// What chooses a planning team's formations outside its policy: asked just before each of the
+/// team's decisions, with the world that decision is given (team frame), the match situation and
+/// the formation in force, it answers the formation the decision puts in force.
+pub trait FormationPlanner: fmt::Debug + Send + Sync {
+    /// The formation for the decision about to be made.
+    fn plan(&mut self, world: &World, info: &MatchInfo, in_force: Formation) -> Formation;
+
+    /// A new match or half.
+    fn reset(&mut self);
+
+    /// A copy, to clone the team that holds it.
+    fn boxed_clone(&self) -> Box<dyn FormationPlanner>;
+}
+
+impl Clone for Box<dyn FormationPlanner> {
+    fn clone(&self) -> Self {
+        self.boxed_clone()
+    }
+}
+
 /// A team: coach-core's coach loop around its policy, with the default skills and timing (a
 /// decision every 60 frames, 100 ms vision timeout).
 #[derive(Clone, Debug)]
 pub struct Team {
     coach: Coach<TeamPolicy>,
     name: String,
+    /// What imposes the team's formations, if anything does.
+    planner: Option<Box<dyn FormationPlanner>>,
 }
 
 impl Team {
@@ -130,7 +154,14 @@ impl Team {
 
     /// A team with its own decision interval and vision timeout.
     pub fn with_config(name: String, policy: TeamPolicy, config: CoachConfig) -> Team {
-        Team { coach: Coach::new(policy, TeamSkills::default(), config), name }
+        Team { coach: Coach::new(policy, TeamSkills::default(), config), name, planner: None }
+    }
+
+    /// A team whose decisions answer what `planner` plans for them.
+    pub fn planning(name: String, planner: Box<dyn FormationPlanner>) -> Team {
+        let policy = ImposedPolicy { formation: Formation::BALANCED, last_observation: None };
+        let team = Team::with_config(name, TeamPolicy::Imposed(Box::new(policy)), CoachConfig::default());
+        Team { planner: Some(planner), ..team }
     }
 
     /// A training environment's learner: its decisions answer the formation last
@@ -147,6 +178,14 @@ impl Team {
 
     /// One frame: the validated world in the team frame, or why vision refused it.
     pub fn tick(&mut self, now_us: u64, world: Result<&World, WorldError>, info: &MatchInfo) -> TickOutput {
+        if let (Some(planner), Ok(seen)) = (self.planner.as_mut(), world)
+            && self.coach.decision_due()
+        {
+            let formation = planner.plan(seen, info, self.coach.formation());
+            if let TeamPolicy::Imposed(p) = self.coach.policy_mut() {
+                p.formation = formation;
+            }
+        }
         self.coach.tick(now_us, world, info)
     }
 
@@ -164,6 +203,9 @@ impl Team {
     /// A new match or half: the frame stack, formation and policy start over.
     pub fn reset(&mut self) {
         self.coach.reset();
+        if let Some(planner) = self.planner.as_mut() {
+            planner.reset();
+        }
     }
 
     /// The formation in force (used to place the team at restarts).
@@ -228,6 +270,8 @@ pub enum TeamSpec {
     PositionCoach,
     /// A learned policy.
     Learned(LearnedSpec),
+    /// The rollout planner, guessing its opponent plays the team given (never itself a planner).
+    Planner(Box<TeamSpec>),
 }
 
 /// Why a team name was not understood.
@@ -235,7 +279,7 @@ pub enum TeamSpec {
 pub enum TeamSpecError {
     /// Not one of the known names.
     #[error(
-        "unknown team '{0}': use balanced, offensive, heavily-offensive, ball-coach, position-coach, formation:XYZ (X, Y, Z in A, D, G) or onnx:PATH"
+        "unknown team '{0}': use balanced, offensive, heavily-offensive, ball-coach, position-coach, formation:XYZ (X, Y, Z in A, D, G), onnx:PATH or planner[:TEAM]"
     )]
     Unknown(String),
     /// `onnx:` followed by a model that could not be loaded.
@@ -266,6 +310,11 @@ impl FromStr for TeamSpec {
             "heavily-offensive" => Ok(TeamSpec::Fixed(Formation::HEAVILY_OFFENSIVE)),
             "ball-coach" => Ok(TeamSpec::BallCoach),
             "position-coach" => Ok(TeamSpec::PositionCoach),
+            "planner" => Ok(TeamSpec::Planner(Box::new(TeamSpec::BallCoach))),
+            _ if s.starts_with("planner:") => match s["planner:".len()..].parse()? {
+                TeamSpec::Planner(_) => Err(TeamSpecError::Unknown(s.to_string())),
+                guess => Ok(TeamSpec::Planner(Box::new(guess))),
+            },
             _ if s.starts_with("onnx:") => {
                 let path = PathBuf::from(&s["onnx:".len()..]);
                 let policy = crate::learned::OwnedMlp::load(&path)
@@ -293,6 +342,8 @@ impl fmt::Display for TeamSpec {
             TeamSpec::BallCoach => write!(f, "ball-coach"),
             TeamSpec::PositionCoach => write!(f, "position-coach"),
             TeamSpec::Learned(l) => write!(f, "onnx:{}", l.path.display()),
+            TeamSpec::Planner(guess) if **guess == TeamSpec::BallCoach => write!(f, "planner"),
+            TeamSpec::Planner(guess) => write!(f, "planner:{guess}"),
         }
     }
 }
@@ -302,6 +353,10 @@ impl TeamSpec {
     /// placed in it at kick-offs); the others start balanced until their first decision.
     pub fn build(&self) -> Team {
         let (policy, initial_formation) = match self {
+            TeamSpec::Planner(guess) => {
+                let planner = crate::train::team_planner::TeamPlanner::new(guess.build());
+                return Team::planning(self.to_string(), Box::new(planner));
+            }
             TeamSpec::Fixed(f) => (TeamPolicy::Fixed(FixedPolicy(*f)), *f),
             TeamSpec::BallCoach => (TeamPolicy::Ball(BallPolicy::new()), Formation::BALANCED),
             TeamSpec::PositionCoach => (TeamPolicy::Position(PositionPolicy::new()), Formation::BALANCED),
@@ -323,6 +378,10 @@ mod tests {
             assert_eq!(s.parse::<TeamSpec>().unwrap().to_string(), s);
         }
         assert_eq!("formation:GDA".parse::<TeamSpec>().unwrap().to_string(), "balanced");
+        for s in ["planner", "planner:balanced", "planner:formation:DDA"] {
+            assert_eq!(s.parse::<TeamSpec>().unwrap().to_string(), s);
+        }
+        assert_eq!("planner:ball-coach".parse::<TeamSpec>().unwrap().to_string(), "planner");
     }
 
     #[test]
@@ -331,6 +390,8 @@ mod tests {
         let e = "formation:GXA".parse::<TeamSpec>().unwrap_err();
         assert!(e.to_string().contains("'X' is not a role"), "{e}");
         assert!(matches!("formation:GD".parse::<TeamSpec>(), Err(TeamSpecError::BadFormation { .. })));
+        assert!(matches!("planner:planner".parse::<TeamSpec>(), Err(TeamSpecError::Unknown(_))));
+        assert!(matches!("planner:attack".parse::<TeamSpec>(), Err(TeamSpecError::Unknown(_))));
     }
 
     #[test]

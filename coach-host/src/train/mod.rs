@@ -1,6 +1,7 @@
 //! Learning the coach: the training environment, one trainer per algorithm (Double DQN, DDPG),
 //! what they share (networks, replay, logs, checkpoints), the trials that pick the network a run
-//! ships, and a rollout planner that plans the learner's formations on copies of the match.
+//! ships, and a rollout planner that plans the learner's formations on copies of the match, or a team's
+//! on matches rebuilt from what it sees.
 
 #[cfg(feature = "cli")]
 pub mod action_values;
@@ -23,3 +24,4 @@ pub mod run;
 #[cfg(feature = "cli")]
 pub mod selection;
 pub mod self_play;
+pub mod team_planner;
