@@ -91,6 +91,9 @@ fn main() -> Result<()> {
     let model_spec: Option<TeamSpec> =
         arg(5).filter(|m| *m != "self").map(str::parse).transpose().map_err(|e| anyhow::anyhow!("MODEL: {e}"))?;
     let mut lead_us = 0;
+    if arg(7).is_some() && noise != "rebuilt" {
+        bail!("LEAD_MS is for a rebuilt planner (NOISE rebuilt)");
+    }
     if noise == "rebuilt" {
         let lead_ms: f64 = arg(7).unwrap_or("0").parse().map_err(|_| anyhow::anyhow!("LEAD_MS is a number"))?;
         if !(0.0..=200.0).contains(&lead_ms) {

@@ -203,11 +203,11 @@ pub(crate) fn top_formations_text(outcomes: &[MatchOutcome], count: usize) -> St
 }
 
 /// The name a policy's files and report section carry before de-duplication: an
-/// `onnx:…/NAME.onnx` model's file stem, else the team name with `:` as `-`.
+/// `onnx:…/NAME.onnx` model's file stem, else the team name with `:`, `/` and `\` as `-`.
 fn base_name(policy: &TeamSpec) -> String {
     match policy {
         TeamSpec::Learned(l) => l.path.file_stem().map_or_else(|| "model".to_string(), |s| s.to_string_lossy().into()),
-        other => other.to_string().replace(':', "-"),
+        other => other.to_string().replace([':', '/', '\\'], "-"),
     }
 }
 

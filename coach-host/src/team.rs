@@ -117,8 +117,9 @@ impl Policy for TeamPolicy {
 }
 
 /// What chooses a planning team's formations outside its policy: asked just before each of the
-/// team's decisions, with the world that decision is given (team frame), the match situation and
-/// the formation in force, it answers the formation the decision puts in force.
+/// team's decisions, with the world that decision acts on (team frame, carried forward by the
+/// team's vision lead), the match situation and the formation in force, it answers the formation
+/// the decision puts in force.
 pub trait FormationPlanner: fmt::Debug + Send + Sync {
     /// The formation for the decision about to be made.
     fn plan(&mut self, world: &World, info: &MatchInfo, in_force: Formation) -> Formation;
@@ -181,7 +182,8 @@ impl Team {
         if let (Some(planner), Ok(seen)) = (self.planner.as_mut(), world)
             && self.coach.decision_due()
         {
-            let formation = planner.plan(seen, info, self.coach.formation());
+            let led = coach_core::vision_lead::lead(seen, self.coach.config().vision_lead_us);
+            let formation = planner.plan(&led, info, self.coach.formation());
             if let TeamPolicy::Imposed(p) = self.coach.policy_mut() {
                 p.formation = formation;
             }
@@ -223,10 +225,12 @@ impl Team {
         &self.coach
     }
 
-    /// Plays `policy` from the next decision on, in place of the team's own; the coach loop (its
-    /// frame stack, formation in force and skills) carries on as it was.
+    /// Plays `policy` from the next decision on, in place of the team's own (a planning team stops
+    /// planning); the coach loop (its frame stack, formation in force and skills) carries on as
+    /// it was.
     pub fn replace_policy(&mut self, policy: TeamPolicy) {
         *self.coach.policy_mut() = policy;
+        self.planner = None;
     }
 
     /// Sets the formation a learner's next decision answers; `false` (and nothing changed) for
@@ -349,6 +353,15 @@ impl fmt::Display for TeamSpec {
 }
 
 impl TeamSpec {
+    /// The learned model this team plays, itself or as a planner's guess of its opponent.
+    pub fn learned_model(&self) -> Option<&LearnedSpec> {
+        match self {
+            TeamSpec::Learned(l) => Some(l),
+            TeamSpec::Planner(guess) => guess.learned_model(),
+            _ => None,
+        }
+    }
+
     /// A fresh team playing this spec. A fixed formation is in force from the start (so it is
     /// placed in it at kick-offs); the others start balanced until their first decision.
     pub fn build(&self) -> Team {

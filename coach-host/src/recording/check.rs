@@ -284,7 +284,7 @@ fn rebuild(recording: &Recording<impl Read>) -> Result<Vec<Replayer>, CheckError
     for team in header.teams.iter().filter(|t| t.coached) {
         let color = team.color;
         let spec: TeamSpec = team.spec.parse().map_err(|e| CheckError::Team { color, reason: format!("{e}") })?;
-        if let TeamSpec::Learned(l) = &spec {
+        if let Some(l) = spec.learned_model() {
             let recorded = team.model.ok_or_else(|| CheckError::NoFingerprint { color, spec: team.spec.clone() })?;
             let bytes = std::fs::read(&l.path)
                 .map_err(|e| CheckError::Team { color, reason: format!("reading {}: {e}", l.path.display()) })?;

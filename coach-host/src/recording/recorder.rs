@@ -51,9 +51,9 @@ pub fn match_header(config: &MatchConfig, yellow: &TeamSpec, blue: &TeamSpec) ->
         return Err(RecordingError::UnreplayableHold { hold_us: config.vision_hold_us });
     }
     let team = |color, spec: &TeamSpec| -> Result<TeamHeader, RecordingError> {
-        let model = match spec {
-            TeamSpec::Learned(l) => Some(ModelFingerprint::of(&fs::read(&l.path)?)),
-            _ => None,
+        let model = match spec.learned_model() {
+            Some(l) => Some(ModelFingerprint::of(&fs::read(&l.path)?)),
+            None => None,
         };
         let [yellow_lead, blue_lead] = config.vision_lead_us;
         let vision_lead_us = if color == TeamColor::Blue { blue_lead } else { yellow_lead };

@@ -255,10 +255,12 @@ impl Match {
 
     /// A match taken over in play from what anyone watching it knows: the field as `frame`
     /// shows it ([`Physics::place_as_seen`]; the robots and ball it lacks stand where a kick-off
-    /// puts them) and `referee` ([`Referee::resumed`]). The teams start fresh, as at a kick-off,
-    /// and are shown the field through the match's vision from here.
+    /// on the referee's sides puts them) and `referee` ([`Referee::resumed`]). The teams start
+    /// fresh, as at a kick-off, and are shown the field through the match's vision from here.
     pub fn resumed(config: MatchConfig, yellow: Team, blue: Team, frame: &RawFrame, referee: Referee) -> Match {
-        let mut m = Match::new(MatchConfig { referee: *referee.config(), ..config }, yellow, blue);
+        let yellow_starts_left = referee.side(TeamColor::Yellow) == Side::Left;
+        let sides = RefereeConfig { yellow_starts_left, ..*referee.config() };
+        let mut m = Match::new(MatchConfig { referee: sides, ..config }, yellow, blue);
         m.referee = referee;
         m.arrange(|physics| physics.place_as_seen(frame));
         m
@@ -320,6 +322,12 @@ impl Match {
     /// The last vision frame (absolute frame), as it reached the teams.
     pub fn raw_frame(&self) -> &RawFrame {
         &self.last_raw
+    }
+
+    /// The last vision frame as the teams' vision hold gave it to them: [`Match::raw_frame`]
+    /// with the hold's stand-ins for what it lacks.
+    pub fn given_frame(&self) -> &RawFrame {
+        self.given.as_ref().unwrap_or(&self.last_raw)
     }
 
     /// The simulated field as it truly is.

@@ -236,7 +236,7 @@ impl Planner {
             env.replace_opponent_policy(policy.as_ref().clone());
         }
         if self.from_vision {
-            let seen = env.game().raw_frame().clone();
+            let seen = env.game().given_frame().clone();
             env.arrange(|physics| physics.place_as_seen(&seen));
         }
         env

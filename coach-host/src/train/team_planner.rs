@@ -1,8 +1,11 @@
 //! The rollout planner as a team (`planner[:TEAM]`): at each of its decisions it rebuilds a
 //! match from what its coach loop was given ([`CoachEnv::from_world`]: the world in its team
 //! frame, the score and the clock, its formation in force), with a guess of the opponent, and
-//! plays the formation the [`Planner`] finds best on it, trying each for one decision (1 s) with
-//! ball-coach choosing after it.
+//! plays the formation the [`Planner`] finds best on it, trying each for one decision (1 s).
+//! Ball-coach is its base: with a horizon of one decision no base plays in a rollout, and
+//! ball-coach's choice only stands where no formation earns more ([`best`]).
+//!
+//! [`best`]: super::planner::best
 //!
 //! It knows what a deployed coach knows, no more: not the field's true state, the referee's
 //! timers, the opponent's policy or the noise to come. The 1 s horizon is the one that did best
@@ -80,19 +83,24 @@ mod tests {
 
     #[test]
     fn a_planning_team_plays_what_its_planner_finds_on_the_match_it_rebuilt() {
-        let config = EnvConfig { half_secs: 6.0, ..EnvConfig::default() };
-        let (mut env, _) = CoachEnv::new(config, 2, &TeamSpec::Fixed(Formation::OFFENSIVE));
-        for _ in 0..3 {
-            env.step(Formation::BALANCED);
+        let mut unlike_the_default = 0;
+        for seed in 0..6 {
+            let config = EnvConfig { half_secs: 6.0, ..EnvConfig::default() };
+            let (mut env, _) = CoachEnv::new(config, seed, &TeamSpec::Fixed(Formation::OFFENSIVE));
+            for _ in 0..3 {
+                env.step(Formation::BALANCED);
+            }
+            let me = env.learner();
+            let (world, info) = (env.game().world(me).unwrap(), env.game().info(me));
+            let planner = TeamPlanner::new(TeamSpec::BallCoach.build());
+            let expected = planner.planner.clone().plan(&planner.model(&world, &info, Formation::BALANCED)).formation;
+            let mut team = TeamSpec::Planner(Box::new(TeamSpec::BallCoach)).build();
+            assert_eq!(team.name(), "planner");
+            let out = team.tick(0, Ok(&world), &info);
+            assert_eq!(out.formation, expected, "its first decision is its planner's answer (seed {seed})");
+            unlike_the_default += usize::from(expected != Formation::BALANCED);
         }
-        let me = env.learner();
-        let (world, info) = (env.game().world(me).unwrap(), env.game().info(me));
-        let planner = TeamPlanner::new(TeamSpec::BallCoach.build());
-        let expected = planner.planner.clone().plan(&planner.model(&world, &info, Formation::BALANCED)).formation;
-        let mut team = TeamSpec::Planner(Box::new(TeamSpec::BallCoach)).build();
-        assert_eq!(team.name(), "planner");
-        let out = team.tick(0, Ok(&world), &info);
-        assert_eq!(out.formation, expected, "its first decision is its planner's answer");
+        assert!(unlike_the_default > 0, "some answer differs from the imposed policy's default");
     }
 
     #[test]

@@ -16,7 +16,7 @@ use crate::team::Team;
 
 impl CoachEnv {
     /// What the learner's coach knows of this match, as a new environment: the field as the
-    /// learner's last vision frame shows it, and the clock, sides and score ([`Match::resumed`]),
+    /// learner's last vision frame shows it (through the vision hold), and the clock, sides and score ([`Match::resumed`]),
     /// with `opponent` (a team as it stands before a match) in place of the opponent. The
     /// learner's coach starts over holding the formation in force, the opponent's starts over, the
     /// referee's foul timers start at zero and the vision noise is drawn from `seed`; the motors,
@@ -27,7 +27,7 @@ impl CoachEnv {
         let watched = self.game.referee();
         let goals = [TeamColor::Yellow, TeamColor::Blue].map(|color| watched.goals(color));
         let referee = Referee::resumed(*watched.config(), watched.frames(), watched.side(TeamColor::Yellow), goals);
-        let seen = self.game.raw_frame();
+        let seen = self.game.given_frame();
         let side = watched.side(self.learner);
         let frame = match World::from_raw(seen, self.learner, side) {
             Ok(world) if lead_us > 0 => vision_lead::lead(&world, lead_us).to_raw(self.learner, side),
@@ -108,7 +108,7 @@ mod tests {
             assert_eq!((is.goals(color), is.side(color)), (was.goals(color), was.side(color)));
         }
         assert!(is.events().is_empty() && is.penalties(TeamColor::Yellow) == 0, "no history");
-        let seen = env.game().raw_frame();
+        let seen = env.game().given_frame();
         let ball = seen.ball.expect("no dropout");
         assert!((rebuilt.game().physics().ball().pos - Vec2::new(ball.x, ball.y)).norm() < 1e-6);
         for (first, robots) in [(0, &seen.yellow), (ROBOTS_PER_TEAM, &seen.blue)] {
