@@ -182,8 +182,7 @@ impl Team {
         if let (Some(planner), Ok(seen)) = (self.planner.as_mut(), world)
             && self.coach.decision_due()
         {
-            let led = coach_core::vision_lead::lead(seen, self.coach.config().vision_lead_us);
-            let formation = planner.plan(&led, info, self.coach.formation());
+            let formation = planner.plan(&self.coach.led(seen), info, self.coach.formation());
             if let TeamPolicy::Imposed(p) = self.coach.policy_mut() {
                 p.formation = formation;
             }

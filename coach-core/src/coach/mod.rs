@@ -203,7 +203,7 @@ impl<P: Policy> Coach<P> {
     }
 
     /// The world a coach acts on: `world` carried [`CoachConfig::vision_lead_us`] forward.
-    fn led(&self, world: &World) -> World {
+    pub fn led(&self, world: &World) -> World {
         lead(world, self.config.vision_lead_us)
     }
 
