@@ -51,6 +51,8 @@ use crate::world::{ROBOTS_PER_TEAM, World, WorldError};
 pub const VISION_TIMEOUT_US: u64 = 100_000;
 /// Frames between two decisions (the paper: one every 60 frames).
 pub const DECISION_INTERVAL: usize = 60;
+/// Time from one vision frame to the next at the league's 60 frames a second, microseconds.
+pub const FRAME_PERIOD_US: u64 = 16_667;
 
 const _: () = assert!(DECISION_INTERVAL <= u32::MAX as usize);
 // Nothing older than the timeout is believed: the vision hold's stand-ins included.
@@ -179,8 +181,17 @@ impl<P: Policy> Coach<P> {
 
     /// Whether the next valid frame brings a decision.
     pub fn decision_due(&self) -> bool {
+        self.frames_until_decision() == 1
+    }
+
+    /// Valid frames up to and including the one that brings the next decision: 1 when the next
+    /// valid frame does, 2 when the one after it does, and so on.
+    pub fn frames_until_decision(&self) -> u32 {
         let interval = self.config.decision_interval.max(1);
-        !matches!(self.frames_since_decision, Some(n) if n.saturating_add(1) < interval)
+        match self.frames_since_decision {
+            Some(n) => interval.saturating_sub(n).max(1),
+            None => 1,
+        }
     }
 
     /// The observation the policy would be given if the next valid frame were `world` and
@@ -204,7 +215,13 @@ impl<P: Policy> Coach<P> {
 
     /// The world a coach acts on: `world` carried [`CoachConfig::vision_lead_us`] forward.
     pub fn led(&self, world: &World) -> World {
-        lead(world, self.config.vision_lead_us)
+        self.led_ahead(world, 0)
+    }
+
+    /// The world as the coach would act on it `ahead_us` after `world`'s frame: carried
+    /// [`CoachConfig::vision_lead_us`] and `ahead_us` forward.
+    pub fn led_ahead(&self, world: &World, ahead_us: u64) -> World {
+        lead(world, self.config.vision_lead_us.saturating_add(ahead_us))
     }
 
     fn observe_led(&mut self, world: &World, info: &MatchInfo) -> Option<Observation> {

@@ -7,7 +7,7 @@ use crate::policy::FixedPolicy;
 use crate::world::{Ball, Robot};
 use proptest::prelude::*;
 
-const FRAME_US: u64 = 16_667;
+const FRAME_US: u64 = FRAME_PERIOD_US;
 const STOP: [WheelSpeeds; ROBOTS_PER_TEAM] = [WheelSpeeds::STOP; ROBOTS_PER_TEAM];
 
 fn world_at(t: usize) -> World {
@@ -78,6 +78,26 @@ fn decides_on_the_first_frame_then_every_sixtieth() {
     let config = CoachConfig { decision_interval: 0, ..CoachConfig::default() };
     let mut every = Coach::new(Hashing::default(), TeamSkills::default(), config);
     assert_eq!(run(&mut every, 0..5).len(), 5);
+}
+
+#[test]
+fn frames_until_decision_counts_down_to_each_decision() {
+    let mut c = coach(Hashing::default());
+    for t in 0..200 {
+        let until = c.frames_until_decision();
+        assert_eq!(until, if t == 0 { 1 } else { 60 - (t as u32 - 1) % 60 }, "frame {t}");
+        assert_eq!(c.decision_due(), until == 1);
+        let out = c.tick(t as u64 * FRAME_US, Ok(&world_at(t)), &info_at(t));
+        assert_eq!(out.decided, until == 1, "frame {t}");
+    }
+    c.tick(200 * FRAME_US, Err(WorldError::BallMissing), &info_at(200));
+    assert_eq!(c.frames_until_decision(), 41, "a refused frame does not count");
+    c.reset();
+    assert_eq!(c.frames_until_decision(), 1);
+    let config = CoachConfig { decision_interval: 0, ..CoachConfig::default() };
+    let mut every = Coach::new(Hashing::default(), TeamSkills::default(), config);
+    every.tick(0, Ok(&world_at(0)), &info_at(0));
+    assert_eq!(every.frames_until_decision(), 1);
 }
 
 #[test]
@@ -180,6 +200,7 @@ fn a_lead_observes_and_acts_on_the_world_carried_forward() {
             (r.vel, r.omega) = (Vec2::new(0.4, -0.3), 2.0);
         }
         let (now, info) = (t as u64 * FRAME_US, info_at(t));
+        assert_eq!(led.led_ahead(&w, FRAME_PERIOD_US), crate::vision_lead::lead(&w, lead_us + FRAME_PERIOD_US));
         let out = led.tick(now, Ok(&w), &info);
         assert_eq!(out, ahead.tick(now, Ok(&crate::vision_lead::lead(&w, lead_us)), &info));
         assert_eq!(led.policy().last, ahead.policy().last, "the policy saw the world carried forward");

@@ -168,6 +168,13 @@ impl Planner {
     ///
     /// [`reset`]: Planner::reset
     pub fn plan(&mut self, env: &CoachEnv) -> Plan {
+        self.prepare(env).run()
+    }
+
+    /// What [`plan`](Planner::plan) does on this thread before the rollouts: the base's choice
+    /// (which moves its state on), the noise's count, and the model the rollouts will copy. Run
+    /// the answer anywhere, once, to get the plan.
+    pub fn prepare(&mut self, env: &CoachEnv) -> PreparedPlan {
         let half = env.game().referee().half();
         if half != self.half {
             self.half = half;
@@ -179,16 +186,7 @@ impl Planner {
             seed.wrapping_add(decisions.wrapping_mul(0x9e37_79b9_7f4a_7c15))
         });
         let model = self.model(env, noise_seed);
-        let mut scores = [0.0f32; FORMATION_COUNT];
-        let tried: Vec<(usize, f32)> = Formation::all()
-            .collect::<Vec<_>>()
-            .into_par_iter()
-            .map(|f| (usize::from(f.index()), self.rollout(&model, f)))
-            .collect();
-        for (i, score) in tried {
-            scores[i] = score;
-        }
-        Plan { formation: best(&scores, base_formation), base_formation, scores }
+        PreparedPlan { model, base: self.base.clone(), horizon: self.horizon, base_formation }
     }
 
     /// A new match: the base policy and the noise's decision count start over.
@@ -198,28 +196,6 @@ impl Planner {
         if let Some((_, decisions)) = &mut self.noise {
             *decisions = 0;
         }
-    }
-
-    /// The reward of playing `tried` now and the base after it, over the horizon, on a copy of
-    /// `model`.
-    fn rollout(&self, model: &CoachEnv, tried: Formation) -> f32 {
-        let (mut env, mut base) = (model.clone(), self.base.clone());
-        let mut half = env.game().referee().half();
-        let mut step = env.step(tried);
-        let mut total = step.reward;
-        for _ in 1..self.horizon {
-            if step.truncated {
-                break;
-            }
-            if env.game().referee().half() != half {
-                half = env.game().referee().half();
-                base.reset();
-            }
-            let next = base.choose(&env);
-            step = env.step(next);
-            total += step.reward;
-        }
-        total
     }
 
     /// The match as this planner models it, for the rollouts to copy: `env` itself, or what it
@@ -240,6 +216,54 @@ impl Planner {
             env.arrange(|physics| physics.place_as_seen(&seen));
         }
         env
+    }
+}
+
+/// One decision's rollouts, ready to run: the model, the base as it stands, the horizon.
+#[derive(Clone)]
+pub struct PreparedPlan {
+    model: CoachEnv,
+    base: RolloutBase,
+    horizon: u32,
+    base_formation: Formation,
+}
+
+impl PreparedPlan {
+    /// Tries the 27 formations on copies of the model (in parallel, on rayon's pool) and answers
+    /// the best.
+    pub fn run(self) -> Plan {
+        let mut scores = [0.0f32; FORMATION_COUNT];
+        let tried: Vec<(usize, f32)> = Formation::all()
+            .collect::<Vec<_>>()
+            .into_par_iter()
+            .map(|f| (usize::from(f.index()), self.rollout(f)))
+            .collect();
+        for (i, score) in tried {
+            scores[i] = score;
+        }
+        Plan { formation: best(&scores, self.base_formation), base_formation: self.base_formation, scores }
+    }
+
+    /// The reward of playing `tried` now and the base after it, over the horizon, on a copy of
+    /// the model.
+    fn rollout(&self, tried: Formation) -> f32 {
+        let (mut env, mut base) = (self.model.clone(), self.base.clone());
+        let mut half = env.game().referee().half();
+        let mut step = env.step(tried);
+        let mut total = step.reward;
+        for _ in 1..self.horizon {
+            if step.truncated {
+                break;
+            }
+            if env.game().referee().half() != half {
+                half = env.game().referee().half();
+                base.reset();
+            }
+            let next = base.choose(&env);
+            step = env.step(next);
+            total += step.reward;
+        }
+        total
     }
 }
 

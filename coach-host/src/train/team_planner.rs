@@ -15,8 +15,9 @@
 //! and the count of decisions since the last reset, so a match it plays is as deterministic as
 //! any other.
 //!
-//! Cost: 27 rollouts of one decision interval a decision, about 10 ms on the two cores; it runs
-//! on the frame of the decision, so under `coach run` that frame's commands are that much late.
+//! Cost: 27 rollouts of one decision interval a decision, about 10 ms on the two cores. The team
+//! plans on the frame before each decision ([`crate::team::planning`]); under `coach run` on a
+//! thread of its own, so no frame's commands wait on it unless it takes longer than a frame.
 
 use coach_core::ball_policy::BallPolicy;
 use coach_core::formation::Formation;
@@ -25,7 +26,7 @@ use coach_core::world::World;
 
 use super::env::{CoachEnv, EnvConfig};
 use super::planner::{Planner, RolloutBase};
-use crate::team::{FormationPlanner, Team, TeamPolicy};
+use crate::team::{FormationPlanner, PlanJob, Team, TeamPolicy};
 
 /// Decisions a rollout lasts.
 pub const HORIZON_DECISIONS: u32 = 1;
@@ -58,10 +59,11 @@ impl TeamPlanner {
 }
 
 impl FormationPlanner for TeamPlanner {
-    fn plan(&mut self, world: &World, info: &MatchInfo, in_force: Formation) -> Formation {
+    fn prepare(&mut self, world: &World, info: &MatchInfo, in_force: Formation) -> PlanJob {
         let model = self.model(world, info, in_force);
         self.decisions += 1;
-        self.planner.plan(&model).formation
+        let prepared = self.planner.prepare(&model);
+        Box::new(move || prepared.run().formation)
     }
 
     fn reset(&mut self) {

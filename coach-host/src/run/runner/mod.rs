@@ -6,7 +6,8 @@
 //! 100 ms), tick coach-core's coach loop, and send the commands at once. Before each vision datagram
 //! is handled, and while none comes, it drains the referee socket (so a call that came first
 //! applies to the frame), and it ticks the coach's idle path so that 100 ms without valid vision
-//! stops the robots.
+//! stops the robots. Only a planning team's planning runs elsewhere: on a thread of its own,
+//! started on the frame before each decision ([`crate::team::planning`]).
 //!
 //! Promises:
 //! - a datagram that is not a usable frame (garbage, truncated, another message, NaN, ids out of
@@ -194,8 +195,10 @@ fn bind(what: &'static str, addr: SocketAddrV4, iface: Ipv4Addr) -> Result<UdpSo
 }
 
 impl Runner {
-    /// Opens the sockets; nothing is sent yet.
-    pub fn bind(settings: RunSettings, coach: Team, output: Box<dyn CommandOutput>) -> Result<Runner, RunError> {
+    /// Opens the sockets; nothing is sent yet. A planning team plans on a thread of its own
+    /// ([`Team::plan_in_background`], waiting at most [`crate::team::PLAN_WAIT`] for a plan).
+    pub fn bind(settings: RunSettings, mut coach: Team, output: Box<dyn CommandOutput>) -> Result<Runner, RunError> {
+        coach.plan_in_background(crate::team::PLAN_WAIT);
         let vision = bind("the vision socket", settings.vision, settings.iface)?;
         vision.set_read_timeout(Some(POLL)).map_err(|cause| RunError::Read { what: "vision", cause })?;
         let (referee, placement_tx) = match settings.referee {

@@ -12,10 +12,12 @@
 //! `heavily-offensive` (AAA), `formation:XYZ` with letters A, D, G, `ball-coach` (coach-core's
 //! [`BallPolicy`], the formation from where the ball is, as a LARC team's coach does),
 //! `position-coach` (coach-core's [`PositionPolicy`], the roles from where the robots are: keeper
-//! nearest the goal, attacker nearest the ball), `onnx:PATH`, a learned policy (loaded and checked when the name is parsed, so a bad file is
-//! refused before any match starts), or `planner[:SPEC]`, a team whose formations a
-//! [`FormationPlanner`] chooses (the rollout planner on matches rebuilt from its world, with SPEC,
-//! ball-coach by default, as its guess of the opponent; [`crate::train::team_planner`]).
+//! nearest the goal, attacker nearest the ball), `onnx:PATH`, a learned policy (loaded and
+//! checked when the name is parsed, so a bad file is refused before any match starts), or
+//! `planner[:SPEC]`, a team whose formations a [`FormationPlanner`] chooses (the rollout planner
+//! on matches rebuilt from its world, with SPEC, ball-coach by default, as its guess of the
+//! opponent; [`crate::train::team_planner`]), each plan made on the frame before its decision
+//! ([`planning`]).
 //!
 //! ```
 //! use coach_core::formation::Formation;
@@ -44,6 +46,10 @@ use coach_core::skills::TeamSkills;
 use coach_core::world::{ROBOTS_PER_TEAM, World, WorldError};
 
 use crate::learned::OwnedMlp;
+
+pub mod planning;
+
+pub use planning::{FormationPlanner, PLAN_WAIT, PlanJob, Planning};
 
 /// What a team answered for one frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -116,27 +122,6 @@ impl Policy for TeamPolicy {
     }
 }
 
-/// What chooses a planning team's formations outside its policy: asked just before each of the
-/// team's decisions, with the world that decision acts on (team frame, carried forward by the
-/// team's vision lead), the match situation and the formation in force, it answers the formation
-/// the decision puts in force.
-pub trait FormationPlanner: fmt::Debug + Send + Sync {
-    /// The formation for the decision about to be made.
-    fn plan(&mut self, world: &World, info: &MatchInfo, in_force: Formation) -> Formation;
-
-    /// A new match or half.
-    fn reset(&mut self);
-
-    /// A copy, to clone the team that holds it.
-    fn boxed_clone(&self) -> Box<dyn FormationPlanner>;
-}
-
-impl Clone for Box<dyn FormationPlanner> {
-    fn clone(&self) -> Self {
-        self.boxed_clone()
-    }
-}
-
 /// A team: coach-core's coach loop around its policy, with the default skills and timing (a
 /// decision every 60 frames, 100 ms vision timeout).
 #[derive(Clone, Debug)]
@@ -144,7 +129,7 @@ pub struct Team {
     coach: Coach<TeamPolicy>,
     name: String,
     /// What imposes the team's formations, if anything does.
-    planner: Option<Box<dyn FormationPlanner>>,
+    planning: Option<Planning>,
 }
 
 impl Team {
@@ -155,14 +140,29 @@ impl Team {
 
     /// A team with its own decision interval and vision timeout.
     pub fn with_config(name: String, policy: TeamPolicy, config: CoachConfig) -> Team {
-        Team { coach: Coach::new(policy, TeamSkills::default(), config), name, planner: None }
+        Team { coach: Coach::new(policy, TeamSkills::default(), config), name, planning: None }
     }
 
-    /// A team whose decisions answer what `planner` plans for them.
+    /// A team whose decisions answer what `planner` plans for them, each plan made on the frame
+    /// before its decision ([`planning`]).
     pub fn planning(name: String, planner: Box<dyn FormationPlanner>) -> Team {
         let policy = ImposedPolicy { formation: Formation::BALANCED, last_observation: None };
         let team = Team::with_config(name, TeamPolicy::Imposed(Box::new(policy)), CoachConfig::default());
-        Team { planner: Some(planner), ..team }
+        Team { planning: Some(Planning::inline(planner)), ..team }
+    }
+
+    /// A planning team makes its plans on a thread of their own from now on, so that a frame's
+    /// commands do not wait on them, and a decision waits at most `wait` for a plan not done
+    /// (then keeps the formation in force); plans done in time are the same. `false` for a team
+    /// that does not plan.
+    pub fn plan_in_background(&mut self, wait: std::time::Duration) -> bool {
+        match self.planning.take() {
+            Some(planning) => {
+                self.planning = Some(planning.in_background(wait));
+                true
+            }
+            None => false,
+        }
     }
 
     /// A training environment's learner: its decisions answer the formation last
@@ -179,13 +179,11 @@ impl Team {
 
     /// One frame: the validated world in the team frame, or why vision refused it.
     pub fn tick(&mut self, now_us: u64, world: Result<&World, WorldError>, info: &MatchInfo) -> TickOutput {
-        if let (Some(planner), Ok(seen)) = (self.planner.as_mut(), world)
-            && self.coach.decision_due()
+        if let (Some(planning), Ok(seen)) = (self.planning.as_mut(), world)
+            && let Some(formation) = planning.before_tick(&self.coach, now_us, seen, info)
+            && let TeamPolicy::Imposed(p) = self.coach.policy_mut()
         {
-            let formation = planner.plan(&self.coach.led(seen), info, self.coach.formation());
-            if let TeamPolicy::Imposed(p) = self.coach.policy_mut() {
-                p.formation = formation;
-            }
+            p.formation = formation;
         }
         self.coach.tick(now_us, world, info)
     }
@@ -204,8 +202,8 @@ impl Team {
     /// A new match or half: the frame stack, formation and policy start over.
     pub fn reset(&mut self) {
         self.coach.reset();
-        if let Some(planner) = self.planner.as_mut() {
-            planner.reset();
+        if let Some(planning) = self.planning.as_mut() {
+            planning.reset();
         }
     }
 
@@ -229,7 +227,7 @@ impl Team {
     /// it was.
     pub fn replace_policy(&mut self, policy: TeamPolicy) {
         *self.coach.policy_mut() = policy;
-        self.planner = None;
+        self.planning = None;
     }
 
     /// Sets the formation a learner's next decision answers; `false` (and nothing changed) for
