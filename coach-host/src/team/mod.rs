@@ -16,7 +16,7 @@
 //! checked when the name is parsed, so a bad file is refused before any match starts), or
 //! `planner[:SPEC]`, a team whose formations a [`FormationPlanner`] chooses (the rollout planner
 //! on matches rebuilt from its world, with SPEC, ball-coach by default, as its guess of the
-//! opponent; [`crate::train::team_planner`]), each plan made on the frame before its decision
+//! opponent; [`crate::train::team_planner`]), each plan made two frames before its decision
 //! ([`planning`]).
 //!
 //! ```
@@ -143,8 +143,8 @@ impl Team {
         Team { coach: Coach::new(policy, TeamSkills::default(), config), name, planning: None }
     }
 
-    /// A team whose decisions answer what `planner` plans for them, each plan made on the frame
-    /// before its decision ([`planning`]).
+    /// A team whose decisions answer what `planner` plans for them, each plan made
+    /// [`planning::PLAN_AHEAD_FRAMES`] frames before its decision.
     pub fn planning(name: String, planner: Box<dyn FormationPlanner>) -> Team {
         let policy = ImposedPolicy { formation: Formation::BALANCED, last_observation: None };
         let team = Team::with_config(name, TeamPolicy::Imposed(Box::new(policy)), CoachConfig::default());

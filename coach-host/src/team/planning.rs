@@ -1,10 +1,11 @@
 //! A planning team's plans, made one frame ahead of the decision they are for.
 //!
 //! A [`FormationPlanner`] chooses a planning team's formations. Its planning takes milliseconds
-//! (the rollout planner: about 10 ms), too long for the frame whose commands wait on it, so the
-//! team asks for the plan on the valid frame *before* a decision, with that frame's world
-//! carried one more [`FRAME_PERIOD_US`] forward: the world the decision will act on, as far as
-//! the velocities tell. The decision's frame then only picks the plan up.
+//! (the rollout planner: about 10 ms on two free cores, 20–30 ms beside FIRASim and VSSReferee),
+//! too long for the frame whose commands wait on it, so the team asks for the plan
+//! [`PLAN_AHEAD_FRAMES`] valid frames *before* a decision, with that frame's world carried as
+//! many [`FRAME_PERIOD_US`] further forward: the world the decision will act on, as far as the
+//! velocities tell. The decision's frame then only picks the plan up.
 //!
 //! The planner splits its work in two ([`FormationPlanner::prepare`]): what changes its state
 //! (cheap, on the team's thread) and a [`PlanJob`], the planning itself, which owns what it needs.
@@ -39,12 +40,15 @@ use super::TeamPolicy;
 /// The planning for one decision, to be run once, on any thread.
 pub type PlanJob = Box<dyn FnOnce() -> Formation + Send>;
 
+/// Valid frames from the one a plan is made on to the decision it is for.
+pub const PLAN_AHEAD_FRAMES: u32 = 2;
+
 /// The longest time from the frame a plan was made on to the decision's frame, microseconds:
-/// three frame periods.
-pub const STALE_PLAN_US: u64 = 3 * FRAME_PERIOD_US;
+/// two frame periods more than planned for.
+pub const STALE_PLAN_US: u64 = (PLAN_AHEAD_FRAMES as u64 + 2) * FRAME_PERIOD_US;
 
 /// The longest a decision's frame waits under `coach run` for a plan still running: half a frame
-/// period, on top of the frame period the plan has had since it started.
+/// period, on top of the [`PLAN_AHEAD_FRAMES`] frame periods the plan has had since it started.
 pub const PLAN_WAIT: Duration = Duration::from_millis(8);
 
 /// What chooses a planning team's formations outside its policy.
@@ -141,20 +145,20 @@ pub struct Planning {
 }
 
 impl Planning {
-    /// Plans run on the team's thread, in the frame before the decision.
+    /// Plans run on the team's thread, on the frame [`PLAN_AHEAD_FRAMES`] before the decision.
     pub fn inline(planner: Box<dyn FormationPlanner>) -> Planning {
         Planning { planner, background: None, pending: None }
     }
 
-    /// Plans run on a thread of their own, started in the frame before the decision; the
+    /// Plans run on a thread of their own, started on the frame they are made on; the
     /// decision's frame waits at most `wait` for one not done yet.
     pub fn in_background(self, wait: Duration) -> Planning {
         Planning { background: Some(wait), ..self }
     }
 
     /// Before `coach` ticks `seen` at `now_us`: the formation its decision on this frame is to
-    /// answer, if this frame brings one; on the frame before a decision, starts that decision's
-    /// plan.
+    /// answer, if this frame brings one; [`PLAN_AHEAD_FRAMES`] frames before a decision, starts
+    /// that decision's plan.
     pub fn before_tick(
         &mut self,
         coach: &Coach<TeamPolicy>,
@@ -175,8 +179,9 @@ impl Planning {
                     in_force
                 }))
             }
-            2 => {
-                let job = self.planner.prepare(&coach.led_ahead(seen, FRAME_PERIOD_US), info, in_force);
+            until if until == PLAN_AHEAD_FRAMES + 1 => {
+                let ahead_us = u64::from(PLAN_AHEAD_FRAMES) * FRAME_PERIOD_US;
+                let job = self.planner.prepare(&coach.led_ahead(seen, ahead_us), info, in_force);
                 let plan = if self.background.is_some() { spawn(job) } else { PendingPlan::Ready(job()) };
                 self.pending = Some((plan, now_us));
                 None
@@ -222,6 +227,9 @@ mod tests {
     use std::time::Duration;
 
     const LEAD_US: u64 = 20_000;
+    const AHEAD_US: u64 = PLAN_AHEAD_FRAMES as u64 * FRAME_PERIOD_US;
+    /// The frame before the decision of frame 60 that its plan is made on.
+    const PLANNED_ON: u64 = 60 - PLAN_AHEAD_FRAMES as u64;
 
     /// Answers a formation read off the world it is given, logs that world, and can be told to
     /// take its time or to panic on a given plan.
@@ -285,8 +293,8 @@ mod tests {
         let mut team = team(&planner);
         let decided = decisions(&mut team, 0..130);
         let led = |t: u64, ahead: u64| lead(&world_at(t), LEAD_US + ahead);
-        let expected = vec![led(0, 0), led(59, FRAME_PERIOD_US), led(119, FRAME_PERIOD_US)];
-        assert_eq!(*planner.log.lock().unwrap(), expected, "the first on its own frame, then a frame ahead");
+        let expected = vec![led(0, 0), led(PLANNED_ON, AHEAD_US), led(PLANNED_ON + 60, AHEAD_US)];
+        assert_eq!(*planner.log.lock().unwrap(), expected, "the first on its own frame, then ahead");
         let answers: Vec<(u64, Formation)> =
             [0, 60, 120].into_iter().zip(&expected).map(|(t, w)| (t, formation_of(w))).collect();
         assert_eq!(decided, answers);
@@ -314,7 +322,7 @@ mod tests {
         let mut team = team(&planner);
         team.plan_in_background(Duration::from_millis(1));
         let decided = decisions(&mut team, 0..61);
-        let late_answer = formation_of(&lead(&world_at(59), LEAD_US + FRAME_PERIOD_US));
+        let late_answer = formation_of(&lead(&world_at(PLANNED_ON), LEAD_US + AHEAD_US));
         assert_ne!(late_answer, decided[0].1, "the late plan would have changed the formation");
         assert_eq!(decided[1], (60, decided[0].1), "the late plan was not waited for");
     }
@@ -326,10 +334,10 @@ mod tests {
         team.plan_in_background(Duration::from_secs(60));
         let decided = decisions(&mut team, 0..130);
         assert_eq!(decided[0], (0, formation_of(&lead(&world_at(0), LEAD_US))));
-        let failed_answer = formation_of(&lead(&world_at(59), LEAD_US + FRAME_PERIOD_US));
+        let failed_answer = formation_of(&lead(&world_at(PLANNED_ON), LEAD_US + AHEAD_US));
         assert_ne!(failed_answer, decided[0].1, "the failed plan would have changed the formation");
         assert_eq!(decided[1], (60, decided[0].1), "the failed plan kept the formation");
-        assert_eq!(decided[2], (120, formation_of(&lead(&world_at(119), LEAD_US + FRAME_PERIOD_US))));
+        assert_eq!(decided[2], (120, formation_of(&lead(&world_at(PLANNED_ON + 60), LEAD_US + AHEAD_US))));
     }
 
     #[test]
@@ -337,16 +345,16 @@ mod tests {
         let planner = Logging::default();
         let mut team = team(&planner);
         decisions(&mut team, 0..60);
-        let late = 59 * FRAME_PERIOD_US + STALE_PLAN_US + 1;
+        let late = PLANNED_ON * FRAME_PERIOD_US + STALE_PLAN_US + 1;
         let out = team.tick(late, Ok(&world_at(200)), &MatchInfo::KICK_OFF);
         let replanned = lead(&world_at(200), LEAD_US);
         assert_eq!(out.decision.map(|d| d.formation), Some(formation_of(&replanned)));
         assert_eq!(planner.log.lock().unwrap().last(), Some(&replanned), "planned again on the decision's frame");
         decisions(&mut team, 201..260);
-        assert_eq!(planner.log.lock().unwrap().len(), 4, "the next plan is made on frame 259");
+        assert_eq!(planner.log.lock().unwrap().len(), 4, "the next plan is made before frame 260");
         team.reset();
         let out = team.tick(260 * FRAME_PERIOD_US, Ok(&world_at(260)), &MatchInfo::KICK_OFF);
         assert_eq!(out.decision.map(|d| d.formation), Some(formation_of(&lead(&world_at(260), LEAD_US))));
-        assert_eq!(planner.log.lock().unwrap().len(), 5, "the plan of frame 259 was dropped");
+        assert_eq!(planner.log.lock().unwrap().len(), 5, "the plan made for frame 260 was dropped");
     }
 }
