@@ -16,7 +16,7 @@
 //! checked when the name is parsed, so a bad file is refused before any match starts), or
 //! `planner[:SPEC]`, a team whose formations a [`FormationPlanner`] chooses (the rollout planner
 //! on matches rebuilt from its world, with SPEC, ball-coach by default, as its guess of the
-//! opponent; [`crate::train::team_planner`]), each plan made two frames before its decision
+//! opponent; [`crate::train::team_planner`]), each plan made four frames before its decision
 //! ([`planning`]).
 //!
 //! ```

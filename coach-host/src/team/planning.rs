@@ -1,8 +1,9 @@
 //! A planning team's plans, made one frame ahead of the decision they are for.
 //!
 //! A [`FormationPlanner`] chooses a planning team's formations. Its planning takes milliseconds
-//! (the rollout planner: about 10 ms on two free cores, 20–30 ms beside FIRASim and VSSReferee),
-//! too long for the frame whose commands wait on it, so the team asks for the plan
+//! (the rollout planner: about 10 ms on two free cores, 20–72 ms on the two cores beside two
+//! league matches of FIRASim and VSSReferee), too long for the frame whose commands wait on it,
+//! so the team asks for the plan
 //! [`PLAN_AHEAD_FRAMES`] valid frames *before* a decision, with that frame's world carried as
 //! many [`FRAME_PERIOD_US`] further forward: the world the decision will act on, as far as the
 //! velocities tell. The decision's frame then only picks the plan up.
@@ -33,15 +34,16 @@ use coach_core::coach::{Coach, FRAME_PERIOD_US};
 use coach_core::formation::Formation;
 use coach_core::observation::MatchInfo;
 use coach_core::world::World;
-use tracing::warn;
+use tracing::{debug, warn};
 
 use super::TeamPolicy;
 
 /// The planning for one decision, to be run once, on any thread.
 pub type PlanJob = Box<dyn FnOnce() -> Formation + Send>;
 
-/// Valid frames from the one a plan is made on to the decision it is for.
-pub const PLAN_AHEAD_FRAMES: u32 = 2;
+/// Valid frames from the one a plan is made on to the decision it is for: 67 ms, with
+/// [`PLAN_WAIT`] as long as the longest plan seen on a loaded two-core machine.
+pub const PLAN_AHEAD_FRAMES: u32 = 4;
 
 /// The longest time from the frame a plan was made on to the decision's frame, microseconds:
 /// two frame periods more than planned for.
@@ -119,8 +121,8 @@ impl Drop for FillOnDrop {
 enum PendingPlan {
     /// Worked out already.
     Ready(Formation),
-    /// Being worked out on another thread (copies of a team share it).
-    Working(Arc<PlanSlot>),
+    /// Being worked out on another thread (copies of a team share it), since then.
+    Working(Arc<PlanSlot>, Instant),
 }
 
 impl PendingPlan {
@@ -128,7 +130,16 @@ impl PendingPlan {
     fn answer(self, wait: Duration) -> Option<Formation> {
         match self {
             PendingPlan::Ready(formation) => Some(formation),
-            PendingPlan::Working(slot) => slot.wait_until(Instant::now() + wait),
+            PendingPlan::Working(slot, started) => {
+                let answer = slot.wait_until(Instant::now() + wait);
+                if answer.is_none() {
+                    warn!(
+                        "a plan was not done {:.1} ms after it started, or failed",
+                        started.elapsed().as_secs_f64() * 1e3
+                    );
+                }
+                answer
+            }
         }
     }
 }
@@ -174,10 +185,7 @@ impl Planning {
                     Some((plan, _)) => plan.answer(self.background.unwrap_or_default()),
                     None => Some(self.planner.prepare(&coach.led(seen), info, in_force)()),
                 };
-                Some(answer.unwrap_or_else(|| {
-                    warn!("a plan was not done in time or failed; keeping the formation in force");
-                    in_force
-                }))
+                Some(answer.unwrap_or(in_force))
             }
             until if until == PLAN_AHEAD_FRAMES + 1 => {
                 let ahead_us = u64::from(PLAN_AHEAD_FRAMES) * FRAME_PERIOD_US;
@@ -203,18 +211,23 @@ fn spawn(job: PlanJob) -> PendingPlan {
     let filler = FillOnDrop(Arc::clone(&slot));
     let job_cell = Arc::new(Mutex::new(Some(job)));
     let for_thread = Arc::clone(&job_cell);
-    let started = std::thread::Builder::new().name("planner".to_string()).spawn(move || {
+    let started = Instant::now();
+    let thread = std::thread::Builder::new().name("planner".to_string()).spawn(move || {
         let job = for_thread.lock().unwrap_or_else(PoisonError::into_inner).take();
         if let Some(job) = job {
-            filler.0.fill(Some(job()));
+            let running = Instant::now();
+            let formation = job();
+            let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
+            debug!(thread_start_ms = ms(running - started), plan_ms = ms(running.elapsed()), "plan done");
+            filler.0.fill(Some(formation));
         }
     });
-    if let Err(e) = started {
+    if let Err(e) = thread {
         warn!("cannot start a planning thread ({e}); planning on this one");
         let job = job_cell.lock().unwrap_or_else(PoisonError::into_inner).take();
-        return job.map_or(PendingPlan::Working(slot), |job| PendingPlan::Ready(job()));
+        return job.map_or(PendingPlan::Working(slot, started), |job| PendingPlan::Ready(job()));
     }
-    PendingPlan::Working(slot)
+    PendingPlan::Working(slot, started)
 }
 
 #[cfg(test)]

@@ -16,8 +16,8 @@
 //! any other.
 //!
 //! Cost: 27 rollouts of one decision interval a decision, about 10 ms on the two cores. The team
-//! plans two frames before each decision ([`crate::team::planning`]); under `coach run` on a
-//! thread of its own, so no frame's commands wait on it unless it takes longer than two frames
+//! plans four frames before each decision ([`crate::team::planning`]); under `coach run` on a
+//! thread of its own, so no frame's commands wait on it unless it takes longer than four frames
 //! (then for 8 ms at most).
 
 use coach_core::ball_policy::BallPolicy;

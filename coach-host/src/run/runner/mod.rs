@@ -7,7 +7,7 @@
 //! is handled, and while none comes, it drains the referee socket (so a call that came first
 //! applies to the frame), and it ticks the coach's idle path so that 100 ms without valid vision
 //! stops the robots. Only a planning team's planning runs elsewhere: on a thread of its own,
-//! started two frames before each decision ([`crate::team::planning`]).
+//! started four frames before each decision ([`crate::team::planning`]).
 //!
 //! Promises:
 //! - a datagram that is not a usable frame (garbage, truncated, another message, NaN, ids out of
