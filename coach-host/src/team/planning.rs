@@ -1,9 +1,9 @@
-//! A planning team's plans, made one frame ahead of the decision they are for.
+//! A planning team's plans, made a few frames ahead of the decision they are for.
 //!
 //! A [`FormationPlanner`] chooses a planning team's formations. Its planning takes milliseconds
-//! (the rollout planner: about 10 ms on two free cores, 20–72 ms on the two cores beside two
-//! league matches of FIRASim and VSSReferee), too long for the frame whose commands wait on it,
-//! so the team asks for the plan
+//! (the rollout planner: about 10 ms on two free cores; p50 38 ms, p99 85 ms on the two cores
+//! beside two league matches of FIRASim and VSSReferee), too long for the frame whose commands
+//! wait on it, so the team asks for the plan
 //! [`PLAN_AHEAD_FRAMES`] valid frames *before* a decision, with that frame's world carried as
 //! many [`FRAME_PERIOD_US`] further forward: the world the decision will act on, as far as the
 //! velocities tell. The decision's frame then only picks the plan up.
@@ -12,7 +12,7 @@
 //! (cheap, on the team's thread) and a [`PlanJob`], the planning itself, which owns what it needs.
 //! A team runs the job at once ([`Planning::inline`], the simulator: deterministic), or on a
 //! thread of its own ([`Planning::in_background`], `coach run`: the job runs while the loop
-//! waits for the next frame). Both answer the same formation for the same frames, since the job
+//! handles the frames before the decision). Both answer the same formation for the same frames, since the job
 //! is the same; only when it is run differs.
 //!
 //! Promises:
@@ -23,8 +23,12 @@
 //! - a plan is used only for the decision it was made for: a reset drops it, and so does a gap of
 //!   more than [`STALE_PLAN_US`] between the frame it was made on and the decision's frame
 //!   (vision lost in between), which plans again on the decision's own frame;
-//! - with no frame before a decision (the first of a match or half, or a decision every frame)
-//!   the plan is made on the decision's frame itself, as before planning ahead.
+//! - with no frame to plan ahead on (the first decision of a match or half, after a reset, or
+//!   with a decision interval of [`PLAN_AHEAD_FRAMES`] or less) the plan is made on the
+//!   decision's frame itself; in the background it too is waited for only as long as the wait,
+//!   so under `coach run` such a decision mostly keeps the formation in force;
+//! - a plan dropped or not waited for has still moved the planner's own state on (its count of
+//!   decisions, its base policy's memory), as it does inline: the same frames give the same plans.
 
 use std::fmt;
 use std::sync::{Arc, Condvar, Mutex, PoisonError};
@@ -41,8 +45,8 @@ use super::TeamPolicy;
 /// The planning for one decision, to be run once, on any thread.
 pub type PlanJob = Box<dyn FnOnce() -> Formation + Send>;
 
-/// Valid frames from the one a plan is made on to the decision it is for: 67 ms, with
-/// [`PLAN_WAIT`] as long as the longest plan seen on a loaded two-core machine.
+/// Valid frames from the one a plan is made on to the decision it is for: 67 ms, which with
+/// [`PLAN_WAIT`] covers 97 % of the plans on this two-core machine beside two league matches.
 pub const PLAN_AHEAD_FRAMES: u32 = 4;
 
 /// The longest time from the frame a plan was made on to the decision's frame, microseconds:
@@ -131,7 +135,7 @@ impl PendingPlan {
         match self {
             PendingPlan::Ready(formation) => Some(formation),
             PendingPlan::Working(slot, started) => {
-                let answer = slot.wait_until(Instant::now() + wait);
+                let answer = slot.wait_until(Instant::now() + wait.min(Duration::from_secs(3600)));
                 if answer.is_none() {
                     warn!(
                         "a plan was not done {:.1} ms after it started, or failed",
@@ -181,21 +185,28 @@ impl Planning {
         match coach.frames_until_decision() {
             1 => {
                 let planned = self.pending.take().filter(|(_, at)| now_us.saturating_sub(*at) <= STALE_PLAN_US);
-                let answer = match planned {
-                    Some((plan, _)) => plan.answer(self.background.unwrap_or_default()),
-                    None => Some(self.planner.prepare(&coach.led(seen), info, in_force)()),
+                let plan = match planned {
+                    Some((plan, _)) => plan,
+                    None => {
+                        let job = self.planner.prepare(&coach.led(seen), info, in_force);
+                        self.start(job)
+                    }
                 };
-                Some(answer.unwrap_or(in_force))
+                Some(plan.answer(self.background.unwrap_or_default()).unwrap_or(in_force))
             }
             until if until == PLAN_AHEAD_FRAMES + 1 => {
                 let ahead_us = u64::from(PLAN_AHEAD_FRAMES) * FRAME_PERIOD_US;
                 let job = self.planner.prepare(&coach.led_ahead(seen, ahead_us), info, in_force);
-                let plan = if self.background.is_some() { spawn(job) } else { PendingPlan::Ready(job()) };
-                self.pending = Some((plan, now_us));
+                self.pending = Some((self.start(job), now_us));
                 None
             }
             _ => None,
         }
+    }
+
+    /// Runs `job` here, or starts it on a thread of its own.
+    fn start(&self, job: PlanJob) -> PendingPlan {
+        if self.background.is_some() { spawn(job) } else { PendingPlan::Ready(job()) }
     }
 
     /// A new match or half: the planner starts over and a plan made drops.
@@ -205,7 +216,8 @@ impl Planning {
     }
 }
 
-/// Runs `job` on a thread of its own, or here if none can be started.
+/// Runs `job` on a thread of its own, or here if none can be started (a panic then answering
+/// nothing, as on its own thread).
 fn spawn(job: PlanJob) -> PendingPlan {
     let slot = Arc::new(PlanSlot::default());
     let filler = FillOnDrop(Arc::clone(&slot));
@@ -225,7 +237,7 @@ fn spawn(job: PlanJob) -> PendingPlan {
     if let Err(e) = thread {
         warn!("cannot start a planning thread ({e}); planning on this one");
         let job = job_cell.lock().unwrap_or_else(PoisonError::into_inner).take();
-        return job.map_or(PendingPlan::Working(slot, started), |job| PendingPlan::Ready(job()));
+        slot.fill(job.and_then(|job| std::panic::catch_unwind(std::panic::AssertUnwindSafe(job)).ok()));
     }
     PendingPlan::Working(slot, started)
 }
@@ -241,7 +253,7 @@ mod tests {
 
     const LEAD_US: u64 = 20_000;
     const AHEAD_US: u64 = PLAN_AHEAD_FRAMES as u64 * FRAME_PERIOD_US;
-    /// The frame before the decision of frame 60 that its plan is made on.
+    /// The frame, [`PLAN_AHEAD_FRAMES`] before the decision of frame 60, that its plan is made on.
     const PLANNED_ON: u64 = 60 - PLAN_AHEAD_FRAMES as u64;
 
     /// Answers a formation read off the world it is given, logs that world, and can be told to
@@ -301,7 +313,7 @@ mod tests {
     }
 
     #[test]
-    fn a_plan_is_made_on_the_frame_before_its_decision_on_the_world_carried_to_it() {
+    fn a_plan_is_made_ahead_of_its_decision_on_the_world_carried_to_it() {
         let planner = Logging::default();
         let mut team = team(&planner);
         let decided = decisions(&mut team, 0..130);
@@ -319,6 +331,9 @@ mod tests {
         let mut inline = team(&Logging { sleep: Duration::from_millis(5), ..Logging::default() });
         let mut background = team(&Logging { sleep: Duration::from_millis(30), ..Logging::default() });
         assert!(background.plan_in_background(Duration::from_secs(60)));
+        let planned_on = [lead(&world_at(0), LEAD_US), lead(&world_at(PLANNED_ON), LEAD_US + AHEAD_US)];
+        let answers = planned_on.map(|w| formation_of(&w));
+        assert!(answers.windows(2).any(|w| w[0] != w[1]), "the plans differ, so keeping the formation would show");
         let info = MatchInfo::KICK_OFF;
         for t in 0..190 {
             let (now, world) = (t * FRAME_PERIOD_US, world_at(t));
@@ -335,9 +350,11 @@ mod tests {
         let mut team = team(&planner);
         team.plan_in_background(Duration::from_millis(1));
         let decided = decisions(&mut team, 0..61);
+        let first_answer = formation_of(&lead(&world_at(0), LEAD_US));
         let late_answer = formation_of(&lead(&world_at(PLANNED_ON), LEAD_US + AHEAD_US));
-        assert_ne!(late_answer, decided[0].1, "the late plan would have changed the formation");
-        assert_eq!(decided[1], (60, decided[0].1), "the late plan was not waited for");
+        assert!(first_answer != Formation::BALANCED && late_answer != Formation::BALANCED, "the plans would show");
+        assert_eq!(decided, [(0, Formation::BALANCED), (60, Formation::BALANCED)], "neither plan was waited for");
+        assert_eq!(planner.log.lock().unwrap().len(), 2, "the first, on its own frame, and one ahead");
     }
 
     #[test]
@@ -351,6 +368,7 @@ mod tests {
         assert_ne!(failed_answer, decided[0].1, "the failed plan would have changed the formation");
         assert_eq!(decided[1], (60, decided[0].1), "the failed plan kept the formation");
         assert_eq!(decided[2], (120, formation_of(&lead(&world_at(PLANNED_ON + 60), LEAD_US + AHEAD_US))));
+        assert_eq!(planner.log.lock().unwrap().len(), 3, "the failed plan was not made again");
     }
 
     #[test]
