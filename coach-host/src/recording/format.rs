@@ -86,6 +86,12 @@ impl ModelFingerprint {
     pub fn of(bytes: &[u8]) -> ModelFingerprint {
         ModelFingerprint { len: bytes.len() as u64, crc64: MODEL_CRC.checksum(bytes) }
     }
+
+    /// The fingerprint of the model file `spec` plays (itself, or as a planner's guess of its
+    /// opponent), read from disk; `None` for a team that plays no model.
+    pub fn of_team(spec: &crate::team::TeamSpec) -> std::io::Result<Option<ModelFingerprint>> {
+        spec.learned_model().map(|l| std::fs::read(&l.path).map(|bytes| ModelFingerprint::of(&bytes))).transpose()
+    }
 }
 
 impl std::fmt::Display for ModelFingerprint {

@@ -4,7 +4,6 @@
 //! [`team_record`] is the one place where a team's answer becomes a record (radio bytes
 //! included), used by the recorder and by the replay check alike, so both encode identically.
 
-use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -51,10 +50,7 @@ pub fn match_header(config: &MatchConfig, yellow: &TeamSpec, blue: &TeamSpec) ->
         return Err(RecordingError::UnreplayableHold { hold_us: config.vision_hold_us });
     }
     let team = |color, spec: &TeamSpec| -> Result<TeamHeader, RecordingError> {
-        let model = match spec.learned_model() {
-            Some(l) => Some(ModelFingerprint::of(&fs::read(&l.path)?)),
-            None => None,
-        };
+        let model = ModelFingerprint::of_team(spec)?;
         let [yellow_lead, blue_lead] = config.vision_lead_us;
         let vision_lead_us = if color == TeamColor::Blue { blue_lead } else { yellow_lead };
         Ok(TeamHeader { color, spec: spec.to_string(), coached: true, model, vision_lead_us })

@@ -91,10 +91,7 @@ fn call_event(applied: &CallApplied<'_>) -> RunEvent {
 /// The header of a `coach run` recording of team `color` played by `spec`, leading vision by
 /// `vision_lead_us`; reads a learned team's model file to fingerprint it.
 pub fn run_header(color: TeamColor, spec: &TeamSpec, vision_lead_us: u64) -> Result<Header, RecordingError> {
-    let model = match spec.learned_model() {
-        Some(l) => Some(ModelFingerprint::of(&std::fs::read(&l.path)?)),
-        None => None,
-    };
+    let model = ModelFingerprint::of_team(spec)?;
     let team = TeamHeader { color, spec: spec.to_string(), coached: true, model, vision_lead_us };
     Ok(Header::new(RUN_SOURCE, Clock::Wall, None, vec![team]))
 }

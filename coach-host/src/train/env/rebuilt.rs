@@ -16,11 +16,11 @@ use crate::team::Team;
 
 impl CoachEnv {
     /// What the learner's coach knows of this match, as a new environment: the field as the
-    /// learner's last vision frame shows it (through the vision hold), and the clock, sides and score ([`Match::resumed`]),
-    /// with `opponent` (a team as it stands before a match) in place of the opponent. The
-    /// learner's coach starts over holding the formation in force, the opponent's starts over, the
-    /// referee's foul timers start at zero and the vision noise is drawn from `seed`; the motors,
-    /// the ball's spin and rapier's contacts are not carried over. With a `lead_us`, the frame
+    /// learner's last vision frame shows it (through the vision hold), and the clock, sides and
+    /// score ([`Match::resumed`]), with `opponent` (a team as it stands before a match) in place
+    /// of the opponent. The learner's coach starts over holding the formation in force, the
+    /// opponent's starts over, the referee's foul timers start at zero and the vision noise is
+    /// drawn from `seed`; the motors, the ball's spin and rapier's contacts are not carried over. With a `lead_us`, the frame
     /// is first carried that far forward along its velocities ([`coach_core::vision_lead`]), for
     /// vision known to arrive that late; a frame the learner's vision refuses is taken as it is.
     pub fn rebuilt(&self, opponent: &Team, seed: u64, lead_us: u64) -> CoachEnv {
