@@ -22,45 +22,14 @@
 //! error and the ball error after 0.5 / 1.0 / 1.5 s, both balls' top speeds and how far each
 //! ball went), and the means over all segments on standard error.
 
-use std::collections::HashMap;
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 use coach_core::field::Vec2;
 use coach_core::robot::WheelSpeeds;
 use coach_core::world::RawFrame;
-use coach_host::recording::format::FrameRecord;
-use coach_host::recording::reader::Recording;
-use coach_host::recording::run_event::RunEvent;
+use coach_host::recording::paired::PairedMatch;
 use coach_host::sim::physics::{NUM_ROBOTS, Physics, PhysicsConfig};
-
-/// FIRASim's simulated time per step, seconds.
-const FIRASIM_STEP: f32 = 0.016;
-
-/// A frame of the match with both teams' commands.
-struct Paired {
-    time: f64,
-    raw: RawFrame,
-    wheels: [WheelSpeeds; NUM_ROBOTS],
-    game_on: bool,
-    restart: String,
-}
-
-/// The vision content of a frame, bit for bit, to pair the two recordings' frames.
-fn vision_key(raw: &RawFrame) -> Option<Vec<u32>> {
-    let ball = raw.ball?;
-    let mut key = vec![ball.x.to_bits(), ball.y.to_bits()];
-    for r in raw.yellow.iter().chain(raw.blue.iter()) {
-        key.extend([r.x.to_bits(), r.y.to_bits(), r.orientation.to_bits()]);
-    }
-    Some(key)
-}
-
-fn read(path: &str) -> Result<Vec<FrameRecord>> {
-    let (_, frames, _) =
-        Recording::open(Path::new(path)).and_then(|r| r.read_all()).with_context(|| format!("reading {path}"))?;
-    Ok(frames)
-}
 
 /// The robots a frame shows, by physics slot (yellow 0..3, blue 3..6).
 fn robots_of(raw: &RawFrame) -> impl Iterator<Item = (usize, Vec2, f32)> + '_ {
@@ -72,35 +41,6 @@ fn robots_of(raw: &RawFrame) -> impl Iterator<Item = (usize, Vec2, f32)> + '_ {
         .map(|(slot, r)| (slot, Vec2::new(r.x, r.y), r.orientation))
 }
 
-fn pair(yellow: &[FrameRecord], blue: &[FrameRecord]) -> Vec<Paired> {
-    let blue_wheels: HashMap<Vec<u32>, [WheelSpeeds; 3]> =
-        blue.iter().filter_map(|f| Some((vision_key(&f.raw)?, f.teams.first()?.wheels))).collect();
-    let mut restart = String::new();
-    let mut out = Vec::new();
-    for f in yellow {
-        let (Some(team), Some(key)) = (f.teams.first(), vision_key(&f.raw)) else { continue };
-        let Some(b) = blue_wheels.get(&key) else { continue };
-        let mut game_on = false;
-        for event in f.events.iter().filter_map(|e| serde_json::from_str::<RunEvent>(&e.json).ok()) {
-            let RunEvent::Referee { command, .. } = event else { continue };
-            match command.as_str() {
-                "GAME_ON" => game_on = true,
-                "STOP" => {}
-                _ => restart = command,
-            }
-        }
-        let y = team.wheels;
-        out.push(Paired {
-            time: f.time_us as f64 * 1e-6,
-            raw: f.raw.clone(),
-            wheels: [y[0], y[1], y[2], b[0], b[1], b[2]],
-            game_on,
-            restart: restart.clone(),
-        });
-    }
-    out
-}
-
 /// What one segment's replay showed.
 struct Segment {
     robot_error_1s: f32,
@@ -109,7 +49,8 @@ struct Segment {
     ball_travel: [f32; 2],
 }
 
-fn replay(frames: &[Paired], start: usize, seconds: f64, config: &PhysicsConfig) -> Option<Segment> {
+fn replay(m: &PairedMatch, start: usize, seconds: f64, config: &PhysicsConfig) -> Option<Segment> {
+    let frames = &m.frames;
     let first = &frames[start];
     let ball0 = first.raw.ball?;
     let ball0 = Vec2::new(ball0.x, ball0.y);
@@ -121,11 +62,11 @@ fn replay(frames: &[Paired], start: usize, seconds: f64, config: &PhysicsConfig)
     let mut seg =
         Segment { robot_error_1s: f32::NAN, ball_error: [f32::NAN; 3], top_speed: [0.0; 2], ball_travel: [0.0; 2] };
     let mut k = start;
-    while k + 1 < frames.len() && frames[k + 1].time - first.time < seconds {
-        let commands = if k > start { frames[k - 1].wheels } else { [WheelSpeeds::STOP; NUM_ROBOTS] };
-        physics.step_frame(&commands, FIRASIM_STEP);
+    while k + 1 < frames.len() && frames[k + 1].time_s - first.time_s < seconds {
+        let commands = m.commands_after(k).filter(|_| k > start).unwrap_or(&[WheelSpeeds::STOP; NUM_ROBOTS]);
+        physics.step_frame(commands, m.step_s);
         k += 1;
-        let elapsed = frames[k].time - first.time;
+        let elapsed = frames[k].time_s - first.time_s;
         let Some(theirs) = frames[k].raw.ball else { continue };
         let ours = physics.ball();
         let theirs_pos = Vec2::new(theirs.x, theirs.y);
@@ -160,20 +101,18 @@ fn main() -> Result<()> {
         Some(path) => coach_host::cli::physics_file(std::path::Path::new(path))?,
         None => PhysicsConfig::default(),
     };
-    let frames = pair(&read(yellow)?, &read(blue)?);
-    if frames.is_empty() {
-        bail!("no frame of {yellow} has its twin in {blue}: not the two sides of one match?");
-    }
+    let paired = PairedMatch::open(&[Path::new(yellow), Path::new(blue)])?;
+    let frames = &paired.frames;
     println!(
         "restart,t_s,robot_error_1s_m,ball_error_0.5s_m,ball_error_1.0s_m,ball_error_1.5s_m,top_speed_firasim,top_speed_ours,travel_firasim_m,travel_ours_m"
     );
     let mut all = Vec::new();
-    for start in (0..frames.len()).filter(|&i| frames[i].game_on) {
-        let Some(s) = replay(&frames, start, seconds, &config) else { continue };
+    for start in (0..frames.len()).filter(|&i| frames[i].called && frames[i].in_play) {
+        let Some(s) = replay(&paired, start, seconds, &config) else { continue };
         println!(
             "{},{:.1},{:.3},{:.3},{:.3},{:.3},{:.2},{:.2},{:.3},{:.3}",
             frames[start].restart,
-            frames[start].time - frames[0].time,
+            frames[start].time_s - frames[0].time_s,
             s.robot_error_1s,
             s.ball_error[0],
             s.ball_error[1],

@@ -10,6 +10,7 @@
 //! | [`run_event`] | [`RunEvent`]: what a live run records beside its frames |
 //! | [`recorder`] | [`MatchRecorder`]: a simulated match, frame by frame, into records |
 //! | [`check`](mod@check) | `coach replay FILE --check`: fresh controllers must answer identically |
+//! | [`paired`] | [`PairedMatch`](paired::PairedMatch): a match's frames with all six robots' commands, for replays on our physics |
 //! | [`frames_csv`] | `coach replay FILE --csv OUT`: the frames as CSV lines, for analysis |
 //! | [`command`] | the `coach replay` command |
 //!
@@ -67,6 +68,7 @@ pub mod command;
 mod error;
 pub mod format;
 pub mod frames_csv;
+pub mod paired;
 pub mod reader;
 pub mod recorder;
 pub mod run_event;
