@@ -113,6 +113,20 @@ fn turning(f: &[&Frame], from: f32, to: f32) -> Vec<Measured> {
     vec![("turn rate, rad/s", omega, SPEED), ("speed while turning, m/s", v, Tolerance::Absolute(0.03))]
 }
 
+/// How fast a robot told to spin from rest gains turn rate: the rise from the first frame above
+/// a tenth of its top rate to the first at four fifths of it, over the time between. It does
+/// not depend on when the command took effect.
+fn spin_up(f: &[&Frame]) -> f32 {
+    let rates: Vec<(f32, f32)> = f.iter().filter_map(|x| x.robots.get("yellow0").map(|r| (x.t, r[5].abs()))).collect();
+    let top = rates.iter().map(|r| r.1).fold(0.0, f32::max);
+    let first = rates.iter().find(|r| r.1 > 0.1 * top);
+    let rose = rates.iter().find(|r| r.1 >= 0.8 * top);
+    match (first, rose) {
+        (Some(a), Some(b)) if b.0 > a.0 => (b.1 - a.1) / (b.0 - a.0),
+        _ => f32::NAN,
+    }
+}
+
 /// How far a robot started from rest has turned by `t` (its heading read without unwrapping, so
 /// for turns under π).
 fn heading_at(f: &[&Frame], t: f32) -> f32 {
@@ -309,7 +323,9 @@ pub fn figures(probe: &Probe, run: &Run) -> Vec<Measured> {
     if name.starts_with("straight_") {
         straight(probe, &f)
     } else if name.starts_with("spin_") {
-        turning(&f, 0.5, wheels_off(probe) - 0.1)
+        let mut all = turning(&f, 0.5, wheels_off(probe) - 0.1);
+        all.push(("turn rate's rise while spinning up, rad/s²", spin_up(&f), TIMING));
+        all
     } else if name.starts_with("turn_") {
         let mut all = turning(&f, 0.8, wheels_off(probe) - 0.1);
         all.push(("heading turned in 1.0 s, rad", heading_at(&f, 1.0), TIMING));

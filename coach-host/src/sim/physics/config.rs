@@ -37,6 +37,12 @@ pub struct PhysicsConfig {
     /// Mass equivalent of both wheels' spin, kg: it joins the body's in every change of speed
     /// while the wheels roll (FIRASim's 0.2 kg wheels; fitted to its 1.25 m/s² start).
     pub wheel_spin_mass: f32,
+    /// Yaw inertia of the wheels' spin and of their mass out at the robot's sides, kg·m²: it
+    /// joins the body's (a cube's, 0.00225 for 2.4 kg) in every change of turn rate the motors
+    /// make, as [`wheel_spin_mass`](Self::wheel_spin_mass) does in every change of speed.
+    /// Fitted to FIRASim's robot, which told to spin from rest gains 2.54 rad/s a 16 ms step
+    /// whatever its wheel speeds (its motors' force limit over 0.00294 kg·m² in all).
+    pub wheel_spin_inertia: f32,
     /// Tyre–floor friction along the wheel (FIRASim: 0.8); forward and sideways grip are
     /// bounded separately, as ODE's friction pyramid does.
     pub tyre_grip_forward: f32,
@@ -88,6 +94,7 @@ impl Default for PhysicsConfig {
             drive_tau: 0.0,
             wheel_load_share: 1.0 / 3.0,
             wheel_spin_mass: 0.12,
+            wheel_spin_inertia: 0.00069,
             tyre_grip_forward: 0.8,
             tyre_grip_sideways: 1.0,
             caster_friction: 1.0,

@@ -20,7 +20,8 @@ impl Physics {
         let vel = body.linvel();
         let (v_forward, v_side, omega) = (vel.dot(forward), vel.dot(left), body.angvel());
         let m = model.mass;
-        let inertia = m * ROBOT_SIZE * ROBOT_SIZE / 6.0;
+        let body_inertia = m * ROBOT_SIZE * ROBOT_SIZE / 6.0;
+        let inertia = body_inertia + c.wheel_spin_inertia.max(0.0);
         let half_track = model.wheel_base / 2.0;
         let w = self.wheels[i];
         let r = model.wheel_radius;
@@ -54,7 +55,7 @@ impl Physics {
         let rolling = m / (m + c.wheel_spin_mass.max(0.0));
         if long.is_finite() && lateral.is_finite() && torque.is_finite() {
             body.apply_impulse(forward * (long * rolling) + left * lateral, true);
-            body.apply_torque_impulse(torque, true);
+            body.apply_torque_impulse(torque * body_inertia / inertia, true);
         }
     }
 }

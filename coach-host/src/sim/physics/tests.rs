@@ -91,6 +91,26 @@ fn turning_follows_the_wheel_difference() {
 }
 
 #[test]
+fn the_wheels_yaw_inertia_slows_a_spins_start_and_nothing_else() {
+    let first_step = |config: PhysicsConfig, w: WheelSpeeds| {
+        let mut p = Physics::new(config);
+        p.place_robot(0, Vec2::zeros(), 0.0);
+        p.step_frame(&only_robot_0(w), 0.016);
+        robot(&p, 0)
+    };
+    let cube = PhysicsConfig { wheel_spin_inertia: 0.0, ..PhysicsConfig::default() };
+    let (spun, spun_as_cube) =
+        (first_step(PhysicsConfig::default(), wheels(-30.0, 30.0)), first_step(cube, wheels(-30.0, 30.0)));
+    assert!((spun.omega - 2.54).abs() < 0.05, "FIRASim's robot gains 2.54 rad/s in its first 16 ms step: {spun:?}");
+    let body = 2.4 * ROBOT_SIZE * ROBOT_SIZE / 6.0;
+    let ratio = spun_as_cube.omega / spun.omega;
+    assert!((ratio - (body + 0.00069) / body).abs() < 0.01, "the inertia the motors meet: {ratio}");
+    let (ran, ran_as_cube) =
+        (first_step(PhysicsConfig::default(), wheels(60.0, 60.0)), first_step(cube, wheels(60.0, 60.0)));
+    assert_eq!(ran.vel, ran_as_cube.vel, "a straight start does not turn the wheels about the vertical");
+}
+
+#[test]
 fn a_robot_told_to_turn_on_one_wheel_pivots_on_it_from_the_start() {
     let mut p = field_with(Vec2::zeros(), 0.0);
     run(&mut p, only_robot_0(wheels(0.0, 60.0)), 12);
