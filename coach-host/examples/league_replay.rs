@@ -7,8 +7,8 @@
 //!
 //! The two recordings are the two `coach run --record` files of one match played in FIRASim
 //! (`tests/league/run_league_matches.sh` writes them as `m1/yellow.rec` and `m1/blue.rec`). Both
-//! processes received the same vision datagrams, so frames are paired by their vision content;
-//! each frame then carries both teams' wheel commands. Every `GAME_ON` starts a segment from
+//! processes received the same vision datagrams, so frames are paired by their vision content
+//! (`coach_host::recording::paired`); each frame then carries both teams' wheel commands. Every `GAME_ON` starts a segment from
 //! still robots and a still ball (the referee held play for seconds before): our simulation is
 //! placed as FIRASim's vision shows it and driven with the recorded commands for `SECONDS`
 //! (default 1.5), a command acting one FIRASim step after the vision that prompted it, on the
@@ -28,17 +28,12 @@ use anyhow::{Context, Result, bail};
 use coach_core::field::Vec2;
 use coach_core::robot::WheelSpeeds;
 use coach_core::world::RawFrame;
-use coach_host::recording::paired::PairedMatch;
+use coach_host::recording::paired::{PairedMatch, robots_by_slot};
 use coach_host::sim::physics::{NUM_ROBOTS, Physics, PhysicsConfig};
 
 /// The robots a frame shows, by physics slot (yellow 0..3, blue 3..6).
 fn robots_of(raw: &RawFrame) -> impl Iterator<Item = (usize, Vec2, f32)> + '_ {
-    let yellow = raw.yellow.iter().map(|r| (r.id as usize, r));
-    let blue = raw.blue.iter().map(|r| (r.id as usize + 3, r));
-    yellow
-        .chain(blue)
-        .filter(|(slot, _)| *slot < NUM_ROBOTS)
-        .map(|(slot, r)| (slot, Vec2::new(r.x, r.y), r.orientation))
+    robots_by_slot(raw).map(|(slot, r)| (slot, Vec2::new(r.x, r.y), r.orientation))
 }
 
 /// What one segment's replay showed.

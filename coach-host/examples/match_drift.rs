@@ -22,7 +22,7 @@
 //! segment.
 //!
 //! Prints, per horizon, the mean distance of the robots and of the ball from where the match
-//! had them, for each prediction; then our physics' errors after 1 s split by whether a robot
+//! had them, for each prediction; then our physics' errors after 1 s by team, and split by whether a robot
 //! met another robot or a wall on the way (and the ball a robot) in the recorded match, and for
 //! the robots that met nothing how far their heading was off and how far along their recorded
 //! path ours went.
@@ -34,7 +34,8 @@ use anyhow::{Context, Result, bail};
 use clap::Parser;
 use coach_core::field::Vec2;
 use coach_core::world::RawFrame;
-use coach_host::recording::paired::{PairedMatch, ROBOTS};
+use coach_host::recording::paired::{PairedMatch, robots_by_slot};
+use coach_host::sim::physics::NUM_ROBOTS as ROBOTS;
 use coach_host::sim::physics::{Physics, PhysicsConfig};
 
 /// Times after a segment's start at which the predictions are compared, seconds.
@@ -43,7 +44,8 @@ const HORIZONS_S: [f32; 3] = [0.25, 0.5, 1.0];
 /// A body that moves farther than this between two frames was placed by a referee, metres.
 const JUMP_M: f32 = 0.1;
 
-/// Two frames further apart than this in a league recording mean frames were lost, seconds.
+/// Two frames further apart than this in a league recording mean frames were lost or the
+/// recording process stalled, seconds.
 const LOST_FRAME_S: f64 = 0.05;
 
 #[derive(Parser)]
@@ -80,20 +82,16 @@ struct Bodies {
 impl Bodies {
     fn seen(raw: &RawFrame) -> Bodies {
         let mut robots = [None; ROBOTS];
-        for (first, team) in [(0, &raw.yellow), (3, &raw.blue)] {
-            for r in team.iter().filter(|r| r.id < 3) {
-                robots[first + r.id as usize] = Some(Vec2::new(r.x, r.y));
-            }
+        for (slot, r) in robots_by_slot(raw) {
+            robots[slot] = Some(Vec2::new(r.x, r.y));
         }
         Bodies { ball: raw.ball.map(|b| Vec2::new(b.x, b.y)), robots }
     }
 
     fn carried(raw: &RawFrame, t: f32) -> Bodies {
         let mut robots = [None; ROBOTS];
-        for (first, team) in [(0, &raw.yellow), (3, &raw.blue)] {
-            for r in team.iter().filter(|r| r.id < 3) {
-                robots[first + r.id as usize] = Some(Vec2::new(r.x + r.vx * t, r.y + r.vy * t));
-            }
+        for (slot, r) in robots_by_slot(raw) {
+            robots[slot] = Some(Vec2::new(r.x + r.vx * t, r.y + r.vy * t));
         }
         Bodies { ball: raw.ball.map(|b| Vec2::new(b.x + b.vx * t, b.y + b.vy * t)), robots }
     }
@@ -160,41 +158,52 @@ struct Segment {
     ball_met_robot: bool,
 }
 
+/// The robots' headings in a vision frame, by slot.
 fn headings(raw: &RawFrame) -> [Option<f32>; ROBOTS] {
     let mut out = [None; ROBOTS];
-    for (first, team) in [(0, &raw.yellow), (3, &raw.blue)] {
-        for r in team.iter().filter(|r| r.id < 3) {
-            out[first + r.id as usize] = Some(r.orientation);
-        }
+    for (slot, r) in robots_by_slot(raw) {
+        out[slot] = Some(r.orientation);
     }
     out
 }
 
+/// Whether a centre at `p` is within [`AT_WALL_M`] of a wall line or beyond a goal line.
 fn at_wall(p: Vec2) -> bool {
     use coach_core::field::{HALF_LENGTH, HALF_WIDTH};
     HALF_LENGTH - p.x.abs() < AT_WALL_M || HALF_WIDTH - p.y.abs() < AT_WALL_M
 }
 
+/// Frames of `m` nearest to `t` seconds (so the horizons are whole frames: 0.256, 0.496 and
+/// 0.992 s at FIRASim's 16 ms, 0.25, 0.5 and 1 s at our 1/60 s).
 fn frames_to(m: &PairedMatch, t: f32) -> usize {
     (t / m.step_s).round() as usize
 }
 
-/// Whether a segment may start at `start`: the whole second in play, uncalled, unbroken.
+/// Whether a segment may start at `start`: the whole second in play and uncalled, every robot
+/// and the ball seen at its start, and from the frame whose commands drive its first step to its
+/// end no frame lost (consecutive numbers, no gap in time) and no body jumping.
 fn clean(m: &PairedMatch, start: usize) -> bool {
     let end = start + frames_to(m, HORIZONS_S[HORIZONS_S.len() - 1]);
-    if start < m.command_lag || end >= m.frames.len() || m.frames[start].raw.ball.is_none() {
+    let Some(first_command) = start.checked_sub(m.command_lag) else { return false };
+    if end >= m.frames.len()
+        || m.frames[start].raw.ball.is_none()
+        || robots_by_slot(&m.frames[start].raw).count() < ROBOTS
+    {
         return false;
     }
     let span = &m.frames[start..=end];
+    let driven = &m.frames[first_command..=end];
     span.iter().all(|f| f.in_play)
         && span[1..].iter().all(|f| !f.called)
-        && span.windows(2).all(|w| {
-            w[1].time_s - w[0].time_s < LOST_FRAME_S.max(3.0 * f64::from(m.step_s))
+        && driven.windows(2).all(|w| {
+            w[1].frame == w[0].frame + 1
+                && w[1].time_s - w[0].time_s < LOST_FRAME_S.max(3.0 * f64::from(m.step_s))
                 && Bodies::seen(&w[0].raw).largest_move_to(&Bodies::seen(&w[1].raw)) < JUMP_M
         })
 }
 
-fn segment(m: &PairedMatch, start: usize, config: &PhysicsConfig) -> Segment {
+/// Plays the segment of recording `recording` that starts at frame `start` on `config`.
+fn segment(m: &PairedMatch, recording: usize, start: usize, config: &PhysicsConfig) -> Segment {
     let first = &m.frames[start].raw;
     let mut physics = Physics::new(*config);
     physics.place_as_seen(first);
@@ -248,7 +257,7 @@ fn segment(m: &PairedMatch, start: usize, config: &PhysicsConfig) -> Segment {
         (len > 0.05).then(|| went.dot(&path) / len - len)
     });
     Segment {
-        recording: 0,
+        recording,
         start,
         errors,
         robot_errors,
@@ -285,7 +294,7 @@ fn main() -> Result<()> {
                 played += f64::from(m.step_s);
             }
             if played >= next_start && clean(&m, k) {
-                segments.push(Segment { recording: i, ..segment(&m, k, &config) });
+                segments.push(segment(&m, i, k, &config));
                 next_start = played + args.every;
             }
         }
@@ -355,6 +364,14 @@ fn main() -> Result<()> {
         "robots that met nothing, after 1 s: heading off by {:.3} rad; along the recorded path ours went {:+.3} m farther",
         free_robots(&|s, i| s.robot_heading_errors[i]),
         free_robots(&|s, i| s.robot_overshoot[i]),
+    );
+    let team_error = |slots: std::ops::Range<usize>| {
+        mean(segments.iter().flat_map(|s| slots.clone().filter_map(|i| s.robot_errors[i]).collect::<Vec<_>>()))
+    };
+    println!(
+        "our physics after 1 s: yellow's robots {:.3} m, blue's {:.3} m",
+        team_error(0..ROBOTS / 2),
+        team_error(ROBOTS / 2..ROBOTS)
     );
     let ((free, n_free), (met, n_met)) = (robots_where(false), robots_where(true));
     let ((ball_free, nb_free), (ball_met, nb_met)) = (ball_where(false), ball_where(true));

@@ -6,7 +6,8 @@
 //! failure shows every figure at once.
 //!
 //! [`KNOWN_GAPS`] lists the figures our 2D model does not reach, each with the wider bound it is
-//! held to so that the gap cannot grow unnoticed. They are fast turns and squeezed balls.
+//! held to so that the gap cannot grow unnoticed. They are fast turns, squeezed balls and a
+//! spinning robot's strike.
 //!
 //! **Fast turns.** FIRASim's turn rate is
 //! not proportional to the wheel-speed difference: its robot spins at 94 % of the rate its 0.08 m

@@ -4,27 +4,28 @@
 //! A simulated recording (`coach play --record`) holds both teams in every frame. A league match
 //! is two recordings, one per `coach run` process (`tests/league/run_league_matches.sh` writes
 //! `m1/yellow.rec` and `m1/blue.rec`): both received the same vision datagrams, so their frames
-//! are paired by vision content, bit for bit, and a frame whose twin is missing is dropped (its
-//! referee calls still count).
+//! are paired in order by vision content, bit for bit. A yellow frame without a ball, or whose
+//! twin is not among the next [`PAIRING_WINDOW`] blue frames, is dropped (its referee calls
+//! still count); [`PairedFrame::frame`] keeps yellow's numbering, so a gap shows.
 //!
 //! [`PairedMatch::command_lag`] says how many frames after the vision that prompted it a command
 //! acts: none in our simulator (a frame's commands drive the step that follows it); one in
 //! FIRASim, which applies a command on its next step (measured on the replayed restarts of
 //! `docs/league.md`).
 
-use std::collections::HashMap;
 use std::path::Path;
 
 use anyhow::{Context, Result, bail};
 use coach_core::robot::WheelSpeeds;
-use coach_core::world::{ROBOTS_PER_TEAM, RawFrame, TeamColor};
+use coach_core::world::{ROBOTS_PER_TEAM, RawFrame, RawRobot, TeamColor};
 
 use super::format::{Clock, FrameRecord, Header};
 use super::reader::Recording;
 use super::run_event::RunEvent;
+use crate::sim::physics::NUM_ROBOTS;
 
-/// Robots on the field, yellow 0..3 then blue 3..6 (the physics' slots).
-pub const ROBOTS: usize = 2 * ROBOTS_PER_TEAM;
+/// How many blue frames ahead a yellow frame's twin is looked for.
+pub const PAIRING_WINDOW: usize = 600;
 
 /// FIRASim's simulated time per step, seconds: it sends one frame a step, and the arrival times
 /// of `coach run`'s frames jitter too much to count steps by.
@@ -33,19 +34,23 @@ pub const FIRASIM_STEP_S: f32 = 0.016;
 /// One frame of a match with both teams' commands.
 #[derive(Clone, Debug)]
 pub struct PairedFrame {
+    /// Its number in the (yellow) recording: consecutive frames differ by one.
+    pub frame: u64,
     /// When it arrived or was played, seconds from the recording's start.
     pub time_s: f64,
     /// The vision frame, absolute coordinates.
     pub raw: RawFrame,
     /// The wheel commands answered to it, by physics slot.
-    pub wheels: [WheelSpeeds; ROBOTS],
-    /// Whether a restart was called or play started (`GAME_ON`) in this frame, or in frames
-    /// dropped just before it.
+    pub wheels: [WheelSpeeds; NUM_ROBOTS],
+    /// Whether the referee called anything in this frame or in frames dropped just before it
+    /// (in a league match any command, `GAME_ON`, `STOP` and `HALT` included; in our simulator
+    /// any event).
     pub called: bool,
     /// Whether the ball was in play after this frame: in a league match from a `GAME_ON` to the
     /// next call; in our simulator always, since its restarts place the robots at once.
     pub in_play: bool,
-    /// The last restart called before it (`KICKOFF`, `FREE_BALL`, ... or our referee's kind).
+    /// The last restart called before it (`KICKOFF`, `FREE_BALL`, ... or our referee's kind;
+    /// `STOP`, `HALT` and `GAME_ON` are not restarts).
     pub restart: String,
 }
 
@@ -76,8 +81,12 @@ impl PairedMatch {
             }
             [a, b] => {
                 let (first, first_frames) = read(a)?;
-                let (_, second_frames) = read(b)?;
-                let first_is_yellow = first.teams.first().is_some_and(|t| t.color == TeamColor::Yellow);
+                let (second, second_frames) = read(b)?;
+                let color = |h: &Header| h.teams.first().map(|t| t.color);
+                if color(&first).is_none() || color(&first) == color(&second) {
+                    bail!("{} and {} are not one yellow and one blue team's recording", a.display(), b.display());
+                }
+                let first_is_yellow = color(&first) == Some(TeamColor::Yellow);
                 let (yellow, blue) =
                     if first_is_yellow { (&first_frames, &second_frames) } else { (&second_frames, &first_frames) };
                 PairedMatch::league(yellow, blue)
@@ -89,8 +98,14 @@ impl PairedMatch {
     /// The frames of a simulated match's recording, which holds both teams.
     pub fn simulated(header: &Header, frames: &[FrameRecord]) -> Result<PairedMatch> {
         let Some(sim) = header.sim.as_ref().filter(|_| header.clock == Clock::Simulated) else {
-            bail!("{} wrote this recording, not a simulated match with both teams", header.source);
+            bail!(
+                "{} wrote this recording, not a simulated match with both teams (a league match is its two recordings)",
+                header.source
+            );
         };
+        if !(sim.frame_dt.is_finite() && sim.frame_dt > 0.0) {
+            bail!("the recording's frame length {} s is not a positive time", sim.frame_dt);
+        }
         let mut restart = String::from("KickOff");
         let mut out = Vec::with_capacity(frames.len());
         for f in frames {
@@ -106,6 +121,7 @@ impl PairedMatch {
                 }
             }
             out.push(PairedFrame {
+                frame: f.frame,
                 time_s: f.time_us as f64 * 1e-6,
                 raw: f.raw.clone(),
                 wheels: both(yellow.wheels, blue.wheels),
@@ -119,8 +135,8 @@ impl PairedMatch {
 
     /// The frames of a league match from its yellow and its blue `coach run` recordings.
     pub fn league(yellow: &[FrameRecord], blue: &[FrameRecord]) -> Result<PairedMatch> {
-        let blue_wheels: HashMap<Vec<u32>, [WheelSpeeds; ROBOTS_PER_TEAM]> =
-            blue.iter().filter_map(|f| Some((vision_key(&f.raw)?, f.teams.first()?.wheels))).collect();
+        let blue_keys: Vec<Option<Vec<u32>>> = blue.iter().map(|f| vision_key(&f.raw)).collect();
+        let mut next_blue = 0;
         let mut restart = String::new();
         let mut in_play = false;
         let mut called = false;
@@ -135,11 +151,15 @@ impl PairedMatch {
                 }
             }
             let (Some(team), Some(key)) = (f.teams.first(), vision_key(&f.raw)) else { continue };
-            let Some(b) = blue_wheels.get(&key) else { continue };
+            let ahead = blue_keys.iter().enumerate().skip(next_blue).take(PAIRING_WINDOW);
+            let Some((twin, _)) = ahead.into_iter().find(|(_, k)| k.as_ref() == Some(&key)) else { continue };
+            let Some(b) = blue.get(twin).and_then(|f| f.teams.first()) else { continue };
+            next_blue = twin + 1;
             out.push(PairedFrame {
+                frame: f.frame,
                 time_s: f.time_us as f64 * 1e-6,
                 raw: f.raw.clone(),
-                wheels: both(team.wheels, *b),
+                wheels: both(team.wheels, b.wheels),
                 called: std::mem::take(&mut called),
                 in_play,
                 restart: restart.clone(),
@@ -152,14 +172,25 @@ impl PairedMatch {
     }
 
     /// The commands that drive the step from frame `k` to frame `k + 1`, or `None` before the
-    /// first command or past the last frame.
-    pub fn commands_after(&self, k: usize) -> Option<&[WheelSpeeds; ROBOTS]> {
+    /// first command or where no frame `k + 1` follows.
+    pub fn commands_after(&self, k: usize) -> Option<&[WheelSpeeds; NUM_ROBOTS]> {
+        if k + 1 >= self.frames.len() {
+            return None;
+        }
         let answered = self.frames.get(k.checked_sub(self.command_lag)?)?;
         Some(&answered.wheels)
     }
 }
 
-fn both(yellow: [WheelSpeeds; ROBOTS_PER_TEAM], blue: [WheelSpeeds; ROBOTS_PER_TEAM]) -> [WheelSpeeds; ROBOTS] {
+/// The robots of a vision frame by physics slot (yellow 0..3, blue 3..6); ids of 3 and more are
+/// left out.
+pub fn robots_by_slot(raw: &RawFrame) -> impl Iterator<Item = (usize, &RawRobot)> {
+    let yellow = raw.yellow.iter().map(|r| (r.id as usize, r));
+    let blue = raw.blue.iter().map(|r| (ROBOTS_PER_TEAM + r.id as usize, r));
+    yellow.chain(blue).filter(|(_, r)| (r.id as usize) < ROBOTS_PER_TEAM)
+}
+
+fn both(yellow: [WheelSpeeds; ROBOTS_PER_TEAM], blue: [WheelSpeeds; ROBOTS_PER_TEAM]) -> [WheelSpeeds; NUM_ROBOTS] {
     [yellow[0], yellow[1], yellow[2], blue[0], blue[1], blue[2]]
 }
 
@@ -219,25 +250,35 @@ mod tests {
     }
 
     #[test]
-    fn a_league_match_pairs_frames_by_vision_and_knows_when_the_ball_is_in_play() {
+    fn a_league_match_pairs_frames_in_order_by_vision_and_knows_when_the_ball_is_in_play() {
         let yellow = [
             frame(0, 0.0, TeamColor::Yellow, 1.0, &["KICKOFF"]),
             frame(1, 0.1, TeamColor::Yellow, 2.0, &["GAME_ON"]),
-            frame(2, 0.2, TeamColor::Yellow, 3.0, &[]),
-            frame(3, 0.3, TeamColor::Yellow, 4.0, &["STOP"]),
+            frame(2, 0.1, TeamColor::Yellow, 3.0, &[]),
+            frame(3, 0.2, TeamColor::Yellow, 4.0, &[]),
+            frame(4, 0.3, TeamColor::Yellow, 5.0, &["STOP"]),
         ];
         let blue = [
             frame(7, 0.1, TeamColor::Blue, -2.0, &[]),
-            frame(8, 0.3, TeamColor::Blue, -4.0, &[]),
-            frame(9, 0.2, TeamColor::Blue, -3.0, &[]),
+            frame(8, 0.1, TeamColor::Blue, -3.0, &[]),
+            frame(9, 0.9, TeamColor::Blue, -9.0, &[]),
+            frame(10, 0.2, TeamColor::Blue, -4.0, &[]),
+            frame(11, 0.3, TeamColor::Blue, -5.0, &[]),
         ];
         let m = PairedMatch::league(&yellow, &blue).unwrap();
-        let seen: Vec<(f32, f32, bool, bool)> =
-            m.frames.iter().map(|f| (f.wheels[0].left, f.wheels[5].left, f.called, f.in_play)).collect();
-        assert_eq!(seen, [(2.0, -2.0, true, true), (3.0, -3.0, false, true), (4.0, -4.0, true, false)]);
+        let seen: Vec<(u64, f32, f32, bool, bool)> =
+            m.frames.iter().map(|f| (f.frame, f.wheels[0].left, f.wheels[5].left, f.called, f.in_play)).collect();
+        let expected = [
+            (1, 2.0, -2.0, true, true),
+            (2, 3.0, -3.0, false, true),
+            (3, 4.0, -4.0, false, true),
+            (4, 5.0, -5.0, true, false),
+        ];
+        assert_eq!(seen, expected, "a frame seen twice pairs with its own twin, in order");
         assert!(m.frames.iter().all(|f| f.restart == "KICKOFF"), "the call of a frame without its twin counts");
         assert_eq!(m.commands_after(0), None, "FIRASim applies a command on its next step");
         assert_eq!(m.commands_after(2).map(|w| w[0].left), Some(3.0));
+        assert_eq!(m.commands_after(3), None, "no frame follows the last");
         assert!(PairedMatch::league(&yellow, &[]).is_err(), "no twin at all is an error");
     }
 }

@@ -39,9 +39,10 @@ pub struct PhysicsConfig {
     pub wheel_spin_mass: f32,
     /// Yaw inertia of the wheels' spin and of their mass out at the robot's sides, kg·m²: it
     /// joins the body's (a cube's, 0.00225 for 2.4 kg) in every change of turn rate the motors
-    /// make, as [`wheel_spin_mass`](Self::wheel_spin_mass) does in every change of speed.
-    /// Fitted to FIRASim's robot, which told to spin from rest gains 2.54 rad/s a 16 ms step
-    /// whatever its wheel speeds (its motors' force limit over 0.00294 kg·m² in all).
+    /// make, and contacts do not meet it (as they do not meet
+    /// [`wheel_spin_mass`](Self::wheel_spin_mass)). Fitted to FIRASim's robot, which told to
+    /// spin from rest gains 2.54 rad/s a 16 ms step whatever its wheel speeds (its motors' force
+    /// limit over 0.00294 kg·m² in all).
     pub wheel_spin_inertia: f32,
     /// Tyre–floor friction along the wheel (FIRASim: 0.8); forward and sideways grip are
     /// bounded separately, as ODE's friction pyramid does.
