@@ -72,6 +72,9 @@ struct Args {
 /// The three predictions, in the order they are printed.
 const PREDICTIONS: [&str; 3] = ["still", "straight lines", "our physics"];
 
+/// Where our physics' prediction sits in [`PREDICTIONS`].
+const OUR_PHYSICS: usize = 2;
+
 /// Positions of the ball and of robots by slot (`None` where vision lacks one).
 #[derive(Clone, Copy)]
 struct Bodies {
@@ -154,7 +157,6 @@ struct Segment {
     robot_met: [bool; ROBOTS],
     robot_heading_errors: [Option<f32>; ROBOTS],
     robot_overshoot: [Option<f32>; ROBOTS],
-    ball_error: f32,
     ball_met_robot: bool,
 }
 
@@ -239,11 +241,9 @@ fn segment(m: &PairedMatch, recording: usize, start: usize, config: &PhysicsConf
             ball_met_robot |= seen.ball.is_some_and(|b| (b - a).norm() < BALL_TOUCHES_ROBOT_M);
         }
     }
-    let truth = Bodies::seen(&m.frames[end].raw);
-    let ours = Bodies::simulated(&physics);
+    let (truth, ours) = (Bodies::seen(&m.frames[end].raw), Bodies::simulated(&physics));
     let robot_errors: [Option<f32>; ROBOTS] =
         std::array::from_fn(|i| Some((ours.robots[i]? - truth.robots[i]?).norm()));
-    let ball_error = ours.error(&truth).1;
     let truth_headings = headings(&m.frames[end].raw);
     let robot_heading_errors: [Option<f32>; ROBOTS] = std::array::from_fn(|i| {
         let d = physics.robot(i)?.heading - truth_headings[i]?;
@@ -256,17 +256,7 @@ fn segment(m: &PairedMatch, recording: usize, start: usize, config: &PhysicsConf
         let went = ours.robots[i]? - began.robots[i]?;
         (len > 0.05).then(|| went.dot(&path) / len - len)
     });
-    Segment {
-        recording,
-        start,
-        errors,
-        robot_errors,
-        robot_met,
-        robot_heading_errors,
-        robot_overshoot,
-        ball_error,
-        ball_met_robot,
-    }
+    Segment { recording, start, errors, robot_errors, robot_met, robot_heading_errors, robot_overshoot, ball_met_robot }
 }
 
 fn mean(values: impl Iterator<Item = f32>) -> f32 {
@@ -350,7 +340,11 @@ fn main() -> Result<()> {
         (mean(v.iter().copied()), v.len())
     };
     let ball_where = |met: bool| {
-        let v: Vec<f32> = segments.iter().filter(|s| s.ball_met_robot == met).map(|s| s.ball_error).collect();
+        let v: Vec<f32> = segments
+            .iter()
+            .filter(|s| s.ball_met_robot == met)
+            .map(|s| s.errors[OUR_PHYSICS][HORIZONS_S.len() - 1].1)
+            .collect();
         (mean(v.iter().copied()), v.len())
     };
     let free_robots = |field: &dyn Fn(&Segment, usize) -> Option<f32>| {
